@@ -1,0 +1,32 @@
+# plasticrl: `make run` installs and runs a small default job; `make test` installs and runs the tests.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+CLI    := $(VENV)/bin/plasticrl
+STAMP  := $(VENV)/.installed
+
+.PHONY: install run test test-slow bench reproduce reproduce-quick report clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+# A small default: the paper's protocol on mountain car at a reduced budget (about a minute).
+run: install
+	$(CLI) task=mountain_car evolution.trials=2 evolution.generations=20 evaluation.trials=4 evaluation.episodes=200
+
+test: install
+	$(PY) -m pytest -q
+
+test-slow: install
+	$(PY) -m pytest -q -m slow
+
+bench: install
+	$(PY) benchmarks/bench.py
+
+clean:
+	rm -rf $(VENV) outputs multirun

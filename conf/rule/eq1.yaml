@@ -1,0 +1,5 @@
+# Eq. 1 with histories in a moving window of `window` steps -> 4 * window + 4 weights.
+defaults: [eq3]
+name: eq1
+form: 1
+window: 3

@@ -1,0 +1,127 @@
+"""The paper's tasks as plain arrays for the kernels.
+
+A task is a *family* of jitted dynamics (``mountain_car``, ``acrobot``, ``cart_pole``) plus data:
+the physics constants (``params``, one row per difficulty level), the level schedule, which state
+variables the agent observes and how they are scaled. :func:`build_task` turns a task config
+(``conf/task/*.yaml``) into a :class:`Task`, validating every key on the way.
+"""
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import ConfigError, require
+from . import acrobot, cart_pole, core, mountain_car
+
+FAMILIES = {
+    "mountain_car": (core.MOUNTAIN_CAR, mountain_car),
+    "acrobot": (core.ACROBOT, acrobot),
+    "cart_pole": (core.CART_POLE, cart_pole),
+}
+OBSERVABILITIES = ("partial", "full")
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything a kernel needs to run one task, as arrays and scalars."""
+
+    name: str
+    family: str
+    family_id: int
+    n_actions: int
+    state_names: tuple
+    obs_idx: np.ndarray  # int64 indices of observed state variables
+    obs_center: np.ndarray  # float64, per state variable
+    obs_half: np.ndarray  # float64, per state variable
+    levels: np.ndarray  # float64 [L, n_params]: physics per difficulty level
+    level_values: np.ndarray  # float64 [L]: the difficulty p of each level (NaN when stationary)
+    block: int  # episodes per level before the schedule moves on
+    max_steps: int
+    reward_scale: float
+
+    @property
+    def obs_dim(self) -> int:
+        return int(self.obs_idx.shape[0])
+
+    @property
+    def n_params(self) -> int:
+        return int(self.levels.shape[1])
+
+    def level_of_episode(self, n_episodes: int) -> np.ndarray:
+        """Difficulty p of each of the first ``n_episodes`` episodes."""
+        ep = np.arange(n_episodes)
+        return self.level_values[(ep // self.block) % self.levels.shape[0]]
+
+
+def _get(cfg: Mapping, key: str, prefix: str):
+    if key not in cfg or cfg[key] is None:
+        raise ConfigError(f"{prefix}.{key}", "is required")
+    return cfg[key]
+
+
+def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
+    """Build a :class:`Task` from a task config mapping (``cfg.task``)."""
+    require(observability in OBSERVABILITIES, "observability", f"must be one of {list(OBSERVABILITIES)}, got {observability!r}")
+    name = str(_get(cfg, "name", "task"))
+    family = str(_get(cfg, "family", "task"))
+    require(family in FAMILIES, "task.family", f"must be one of {sorted(FAMILIES)}, got {family!r}")
+    family_id, module = FAMILIES[family]
+
+    physics = dict(_get(cfg, "physics", "task"))
+    unknown = sorted(set(physics) - set(module.PARAM_NAMES))
+    require(not unknown, f"task.physics.{unknown[0] if unknown else ''}", f"unknown constant; allowed: {list(module.PARAM_NAMES)}")
+    missing = [k for k in module.PARAM_NAMES if k not in physics]
+    require(not missing, f"task.physics.{missing[0] if missing else ''}", "is required")
+    base = np.array([float(physics[k]) for k in module.PARAM_NAMES], dtype=np.float64)
+    n_actions = int(physics["n_actions"])
+    require(n_actions >= 2, "task.physics.n_actions", f"must be an integer >= 2, got {physics['n_actions']}")
+
+    max_steps = int(_get(cfg, "max_steps", "task"))
+    require(max_steps >= 1, "task.max_steps", f"must be an integer >= 1, got {max_steps}")
+    reward_scale = float(cfg.get("reward_scale", 1.0))
+    require(reward_scale > 0, "task.reward_scale", f"must be > 0, got {reward_scale}")
+
+    obs = _get(cfg, "observation", "task")
+    names = module.STATE_NAMES
+    center = np.asarray(list(_get(obs, "center", "task.observation")), dtype=np.float64)
+    half = np.asarray(list(_get(obs, "half_range", "task.observation")), dtype=np.float64)
+    require(center.shape == (len(names),), "task.observation.center", f"must have {len(names)} values ({list(names)})")
+    require(half.shape == (len(names),) and bool(np.all(half > 0)), "task.observation.half_range", f"must be {len(names)} positive values ({list(names)})")
+    if observability == "full":
+        observed = list(names)
+    else:
+        observed = list(_get(obs, "partial", "task.observation"))
+        bad = [v for v in observed if v not in names]
+        require(not bad, "task.observation.partial", f"unknown variable {bad[0] if bad else ''!r}; allowed: {list(names)}")
+    obs_idx = np.array([names.index(v) for v in observed], dtype=np.int64)
+
+    levels, level_values, block = base[None, :].copy(), np.array([np.nan]), 1
+    sched = cfg.get("schedule")
+    if sched:
+        param = str(_get(sched, "parameter", "task.schedule"))
+        require(param in module.PARAM_NAMES, "task.schedule.parameter", f"must be one of {list(module.PARAM_NAMES)}, got {param!r}")
+        values = [float(v) for v in _get(sched, "levels", "task.schedule")]
+        require(len(values) >= 1 and all(0.0 <= v <= 1.0 for v in values), "task.schedule.levels", f"must be a non-empty list of difficulties in [0, 1], got {values}")
+        block = int(_get(sched, "block", "task.schedule"))
+        require(block >= 1, "task.schedule.block", f"must be an integer >= 1, got {block}")
+        scale = float(_get(sched, "scale", "task.schedule"))
+        levels = np.repeat(base[None, :], len(values), axis=0)
+        levels[:, module.PARAM_NAMES.index(param)] = scale * np.asarray(values)
+        level_values = np.asarray(values, dtype=np.float64)
+
+    return Task(
+        name=name,
+        family=family,
+        family_id=family_id,
+        n_actions=n_actions,
+        state_names=tuple(names),
+        obs_idx=obs_idx,
+        obs_center=center,
+        obs_half=half,
+        levels=np.ascontiguousarray(levels),
+        level_values=level_values,
+        block=block,
+        max_steps=max_steps,
+        reward_scale=reward_scale,
+    )

@@ -1,0 +1,85 @@
+"""Files: atomic writes, the online table's schema, and saved rules.
+
+Every file is written to a temporary name in its final directory and renamed into place, so a killed
+run never leaves a half-written table, checkpoint or rule behind.
+"""
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import ConfigError
+from .nets import rule_input_names
+
+ONLINE_COLUMNS = ("agent", "task", "trial", "episode", "return", "steps")
+
+
+def atomic_write(path: Path, write) -> Path:
+    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def write_parquet(df: pd.DataFrame, path: Path) -> Path:
+    return atomic_write(path, lambda tmp: df.to_parquet(tmp, index=False))
+
+
+def online_frame(agent: str, task: str, returns: np.ndarray, steps: np.ndarray, first_trial: int = 0) -> pd.DataFrame:
+    """One row per (trial, episode) of ``returns[T, E]`` / ``steps[T, E]``."""
+    T, E = returns.shape
+    return pd.DataFrame(
+        {
+            "agent": pd.Categorical([agent] * (T * E)),
+            "task": pd.Categorical([task] * (T * E)),
+            "trial": np.repeat(np.arange(first_trial, first_trial + T, dtype=np.int64), E),
+            "episode": np.tile(np.arange(E, dtype=np.int64), T),
+            "return": returns.reshape(-1).astype(np.float64),
+            "steps": steps.reshape(-1).astype(np.int64),
+        }
+    )
+
+
+def save_rule(path: Path, weights: np.ndarray, form: int, window: int, **meta) -> Path:
+    """A rule as JSON: its form, window, named weights and free metadata (task, fitness, ...)."""
+    names = rule_input_names(form, window)
+    body = {
+        "form": int(form),
+        "window": int(window),
+        "weights": [float(v) for v in np.asarray(weights, dtype=np.float64)],
+        "names": names,
+        **meta,
+    }
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(body, indent=2) + "\n"))
+
+
+def load_rule(path: str, form: int, window: int, key: str = "agent.weights") -> np.ndarray:
+    """Load a rule file saved by :func:`save_rule`, checking it fits the configured rule form."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(key, f"no rule file at {str(p)!r}; give 'paper' or the path of a saved rule (.json)")
+    try:
+        body = json.loads(p.read_text())
+        weights = np.asarray(body["weights"], dtype=np.float64)
+    except (ValueError, KeyError, TypeError) as err:
+        raise ConfigError(key, f"{str(p)!r} is not a rule file (JSON with a 'weights' list): {type(err).__name__}") from None
+    n = len(rule_input_names(form, window))
+    if weights.ndim != 1 or weights.shape[0] != n:
+        raise ConfigError(key, f"{str(p)!r} holds {weights.size} weights; rule form {form} (window {window}) needs {n}")
+    if "form" in body and int(body["form"]) != form:
+        raise ConfigError(key, f"{str(p)!r} is a rule of form {body['form']}; the run is configured for form {form} (set rule=eq{body['form']})")
+    if not np.all(np.isfinite(weights)):
+        raise ConfigError(key, f"{str(p)!r} holds non-finite weights")
+    return weights

@@ -1,0 +1,189 @@
+"""A plain-Python/numpy implementation of the online RL trial, written apart from the kernels.
+
+It serves two purposes: the tests check the numba kernels against it (same equations, independent
+code: vectorised policy, explicit histories, dictionaries of physics), and ``make bench`` times it
+beside the kernels. It is slow by design of the language, not of the algorithm: no per-step shortcut
+is taken that the kernel does not also take.
+"""
+
+import math
+
+import numpy as np
+
+from .envs import Task, acrobot as _ac, cart_pole as _cp, mountain_car as _mc
+from .rng import randint as _randint_kernel, stream_seed
+from .simulate import RuleSettings
+
+
+def _named(module, row):
+    return dict(zip(module.PARAM_NAMES, (float(v) for v in row)))
+
+
+def mc_step(s, a, p):
+    x, v = s[0], s[1]
+    v = v + (2 * a / (p["n_actions"] - 1) - 1) * p["force"] - p["gravity"] * math.cos(3 * x)
+    v = min(max(v, -p["max_speed"]), p["max_speed"])
+    x = min(max(x + v, p["min_position"]), p["max_position"])
+    if x == p["min_position"] and v < 0:
+        v = 0.0
+    s[0], s[1] = x, v
+    goal = x >= p["goal_position"] if p["goal_inclusive"] else x > p["goal_position"]
+    if goal:
+        return (p["velocity_penalty"] if p["velocity_penalty"] and abs(v) > p["velocity_threshold"] else 0.0), True
+    return -1.0, False
+
+
+def _acro_deriv(y, a, p):
+    t1, t2, w1, w2 = y
+    m1, m2, l1, lc1, lc2, g = p["m1"], p["m2"], p["l1"], p["lc1"], p["lc2"], p["g"]
+    d1 = m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * math.cos(t2)) + p["i1"] + p["i2"]
+    d2 = m2 * (lc2**2 + l1 * lc2 * math.cos(t2)) + p["i2"]
+    phi2 = m2 * lc2 * g * math.cos(t1 + t2 - math.pi / 2)
+    phi1 = -m2 * l1 * lc2 * w2**2 * math.sin(t2) - 2 * m2 * l1 * lc2 * w2 * w1 * math.sin(t2) + (m1 * lc1 + m2 * l1) * g * math.cos(t1 - math.pi / 2) + phi2
+    dd2 = (a + d2 / d1 * phi1 - m2 * l1 * lc2 * w1**2 * math.sin(t2) - phi2) / (m2 * lc2**2 + p["i2"] - d2**2 / d1)
+    dd1 = -(d2 * dd2 + phi1) / d1
+    return np.array([w1, w2, dd1, dd2])
+
+
+def _rk4(f, y, h):
+    k1 = f(y)
+    k2 = f(y + h / 2 * k1)
+    k3 = f(y + h / 2 * k2)
+    k4 = f(y + h * k3)
+    return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def _wrap(x):
+    while x > math.pi:
+        x -= 2 * math.pi
+    while x < -math.pi:
+        x += 2 * math.pi
+    return x
+
+
+def acrobot_step(s, a, p):
+    torque = p["torque"] * (2 * a / (p["n_actions"] - 1) - 1)
+    f = lambda y: _acro_deriv(y, torque, p)  # noqa: E731
+    y = np.array(s[:4], dtype=float)
+    if p["integrator"] == 0:
+        y = _rk4(f, y, p["dt"])
+        y[0], y[1] = _wrap(y[0]), _wrap(y[1])
+        y[2] = min(max(y[2], -p["max_vel1"]), p["max_vel1"])
+        y[3] = min(max(y[3], -p["max_vel2"]), p["max_vel2"])
+    else:
+        n = int(p["substeps"])
+        for _ in range(n):
+            y = y + p["dt"] / n * f(y)
+            y[0], y[1] = _wrap(y[0]), _wrap(y[1])
+            y[2] = min(max(y[2], -p["max_vel1"]), p["max_vel1"])
+            y[3] = min(max(y[3], -p["max_vel2"]), p["max_vel2"])
+    s[:4] = y
+    return (0.0, True) if -math.cos(y[0]) - math.cos(y[0] + y[1]) > p["l1"] else (-1.0, False)
+
+
+def _cart_deriv(y, force, p):
+    _, xd, th, thd = y
+    total = p["mass_cart"] + p["mass_pole"]
+    pml = p["mass_pole"] * p["half_length"]
+    temp = (force + pml * thd**2 * math.sin(th)) / total
+    thacc = (p["gravity"] * math.sin(th) - math.cos(th) * temp) / (p["half_length"] * (4 / 3 - p["mass_pole"] * math.cos(th) ** 2 / total))
+    xacc = temp - pml * thacc * math.cos(th) / total
+    return np.array([xd, xacc, thd, thacc])
+
+
+def cart_pole_step(s, a, p):
+    force = p["force_mag"] * (2 * a / (p["n_actions"] - 1) - 1)
+    f = lambda y: _cart_deriv(y, force, p)  # noqa: E731
+    y = np.array(s[:4], dtype=float)
+    n = int(p["substeps"])
+    for _ in range(n):
+        y = _rk4(f, y, p["dt"] / n) if p["integrator"] == 0 else y + p["dt"] / n * f(y)
+    s[:4] = y
+    fail = abs(y[0]) > p["x_threshold"] or abs(y[2]) > p["theta_threshold"]
+    return 1.0, bool(fail)
+
+
+def reset_state(task: Task, p) -> np.ndarray:
+    if task.family == "mountain_car":
+        return np.array([p["start_position"], p["start_velocity"], 0.0, 0.0])
+    if task.family == "acrobot":
+        return np.zeros(4)
+    return np.array([0.0, 0.0, p["start_theta"], 0.0])
+
+
+STEPS = {"mountain_car": (mc_step, _mc), "acrobot": (acrobot_step, _ac), "cart_pole": (cart_pole_step, _cp)}
+
+
+def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
+    """One RL trial in plain Python; returns ``(returns[E], steps[E], final policy weights)``."""
+    step, module = STEPS[task.family]
+    d, n = task.obs_dim, task.n_actions
+    n_in = d + 1 + n
+    W = np.full((n, n_in), rule.init_weight)
+    cols = list(range(d)) + list(range(d + 1, n_in))
+    cols = cols + [d] if rule.bias_position == "last" else [d] + cols
+    if rule.order_major == "output":
+        order = [(j, k) for j in range(n) for k in cols]
+    else:
+        order = [(j, k) for k in cols for j in range(n)]
+    m = rule.window
+    rng = np.array([stream_seed(np.uint64(seed), individual, trial)], dtype=np.uint64)
+    obs = lambda s: (s[task.obs_idx] - task.obs_center[task.obs_idx]) / task.obs_half[task.obs_idx]  # noqa: E731
+    w = np.asarray(w, dtype=float)
+    rets, steps = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
+    o_prev, y = np.zeros(n), 0.0
+    for ep in range(n_episodes):
+        p = _named(module, task.levels[(ep // task.block) % task.levels.shape[0]])
+        s = reset_state(task, p)
+        if rule.reset_policy_state:
+            o_prev = np.zeros(n)
+        if rule.state_reset == "episode":
+            y = 0.0
+        hist = {key: [[0.0] * m for _ in order] for key in ("pre", "post", "theta")}
+        r_hist = [0.0] * m
+        u = np.concatenate([obs(s), [1.0], o_prev])
+        total, t = 0.0, 0
+        while True:
+            net = W @ u
+            out = np.tanh(net)
+            v = net if rule.argmax == "net" else out
+            ties = np.flatnonzero(v == v.max())
+            a = int(ties[0]) if len(ties) == 1 else int(ties[_randint_kernel(rng, len(ties))])
+            r, done = step(s, a, p)
+            total += r
+            t += 1
+            rs = r / task.reward_scale
+            un = np.concatenate([obs(s), [1.0], out])
+            pre = u.copy()
+            if rule.recurrent_pre == "current":
+                pre[d + 1:] = out
+            if rule.form != 3:
+                net_n = W @ un
+                out_n = np.tanh(net_n)
+                pre_n = un.copy()
+                if rule.recurrent_pre == "current":
+                    pre_n[d + 1:] = out_n
+            if rule.state_reset == "step":
+                y = 0.0
+            if rule.form == 1:
+                r_hist = [rs] + r_hist[:-1]
+            for idx, (j, k) in enumerate(order):
+                if rule.state_reset == "synapse":
+                    y = 0.0
+                if rule.form == 3:
+                    inputs = [pre[k], out[j], W[j, k], rs]
+                elif rule.form == 2:
+                    inputs = [pre_n[k], out_n[j], pre[k], out[j], W[j, k], rs]
+                else:
+                    for key, val in (("pre", pre[k]), ("post", out[j]), ("theta", W[j, k])):
+                        hist[key][idx] = [val] + hist[key][idx][:-1]
+                    inputs = [pre_n[k], *hist["pre"][idx], out_n[j], *hist["post"][idx], *hist["theta"][idx], *r_hist]
+                x = float(np.dot(w[:-2], inputs)) + w[-2] + w[-1] * y
+                y = 8 * x / (1 + abs(x))
+                W[j, k] += y
+            if done or t >= task.max_steps:
+                break
+            u = un
+        o_prev = out
+        rets[ep], steps[ep] = total, t
+    return rets, steps, W

@@ -6,7 +6,7 @@ mutation_scale: ${task.evolution.mutation_scale}   # Cauchy noise scale
 permutation_prob: 1.0        # Section 3.5
 permute_offspring: true      # JMLR p. 956 "permuted all members"
 elitism: true                # best row kept out of the permutation (docs/semantics.md)
-offspring: null              # null: population // 4
+n_offspring: null            # null: population // 4
 init_range: [-1.0, 1.0]
 cma_iterations: 20           # used by cma_cosyne only
 cma_sigma: 1.0

@@ -1,0 +1,33 @@
+"""Optimisers for the learning-rule weights. **Fitness is maximised throughout.**
+
+* :class:`CoSyNe` -- Cooperative Synapse NeuroEvolution (Gomez, Schmidhuber & Miikkulainen 2008, JMLR 9).
+* :class:`OnePlusOneCMA` -- a batch of (1+1)-CMA-ES instances with the Cholesky update (Igel, Suttorp & Hansen
+  2006; Suttorp, Hansen & Igel 2009).
+* :class:`CMACoSyNe` -- the paper's memetic CMA-CoSyNe: CoSyNe with a (1+1)-CMA-ES local search as fitness.
+
+Each has ``ask()`` / ``tell(fitness)`` over plain numpy arrays and ``state_dict()`` / ``load_state_dict()`` for
+checkpoints; hyper-parameters are validated at construction (bad values raise
+:class:`plasticrl.errors.ConfigError` naming the key, e.g. ``optimizer.population``).
+"""
+
+from .cmaes import VARIANTS, CMAParams, MinimiseResult, OnePlusOneCMA, minimise, rank_one_update, spawn_generators
+from .cosyne import CoSyNe, CoSyNeParams, cauchy_mutation, one_point_crossover, permute_subpopulations
+from .memetic import CMACoSyNe, LocalSearchResult, cma_local_search
+
+__all__ = [
+    "VARIANTS",
+    "CMAParams",
+    "MinimiseResult",
+    "OnePlusOneCMA",
+    "minimise",
+    "rank_one_update",
+    "spawn_generators",
+    "CoSyNe",
+    "CoSyNeParams",
+    "cauchy_mutation",
+    "one_point_crossover",
+    "permute_subpopulations",
+    "CMACoSyNe",
+    "LocalSearchResult",
+    "cma_local_search",
+]

@@ -1,0 +1,415 @@
+"""The Markdown report: tables, figures, provenance, and a short comparison with the paper.
+
+:func:`write_report` turns in-memory tables into ``report.md`` plus PNG
+figures and parquet tables in one folder; :func:`redraw` does the same from
+the parquet files earlier runs left on disk, without simulating anything.
+
+Files written into ``out_dir``:
+
+* ``report.md``;
+* ``figure1.png`` (if there are online or evolution rows), ``figure2a.png``
+  (if the online table has ``ns_mountain_car``), ``figure2b.png`` (if a
+  generalisation table is given);
+* ``table2.parquet``, ``per_trial_means.parquet`` and, with a Table 1 input,
+  ``table1_comparison.parquet`` (names differ from the inputs so a report
+  written inside a run folder never shadows them in a later :func:`redraw`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import glob
+import importlib.metadata
+import importlib.util
+import math
+import platform
+import subprocess
+import time
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from plasticrl.errors import ConfigError
+
+from . import figures, paper
+from .tables import (
+    SARSA_AGENTS,
+    categorise,
+    format_number,
+    format_p,
+    format_u,
+    per_trial_means,
+    table1_view,
+    table2,
+    to_markdown,
+)
+
+#: Relative tolerance for "matches the paper" in the per-task paragraphs.
+MATCH_TOLERANCE = 0.05
+
+#: Input file names :func:`redraw` looks for, by role.
+INPUT_FILES: dict[str, tuple[str, ...]] = {
+    "online": ("online.parquet",),
+    "evolution": ("evolution.parquet",),
+    "table1": ("table1.parquet",),
+    "generalisation": ("generalisation.parquet", "generalization.parquet"),
+}
+
+SOFTWARE = ("numpy", "numba", "pandas", "scipy", "matplotlib", "pyarrow")
+
+SAMPLES_TEXT = {
+    "episodes": (
+        "The Mann–Whitney U-tests (two-sided) compare the per-episode returns of the last N "
+        "episodes pooled over all trials (e.g. 30 trials x 200 episodes per side), our reading "
+        "of the paper's \"on these last episodes\". Pooled episodes of one trial are correlated, "
+        "so these p-values are optimistic; `table2(..., samples=\"trials\")` tests the per-trial means instead."
+    ),
+    "trials": (
+        "The Mann–Whitney U-tests (two-sided) compare the per-trial means of the last N episodes "
+        "(one value per trial). The paper's reading \"on these last episodes\" (pooled per-episode "
+        "returns) is `table2(..., samples=\"episodes\")`."
+    ),
+}
+
+
+# --------------------------------------------------------------------------- provenance
+
+
+def software_versions() -> dict[str, str]:
+    """Python and library versions; "not installed" for libraries that are absent."""
+    versions = {"python": platform.python_version()}
+    for name in SOFTWARE:
+        if importlib.util.find_spec(name) is None:
+            versions[name] = "not installed"
+            continue
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = getattr(__import__(name), "__version__", "unknown")
+    return versions
+
+
+def git_commit(cwd: Path | None = None) -> str | None:
+    """``git rev-parse HEAD`` of the checkout holding this package, or None without git / commits."""
+    try:
+        res = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=cwd or Path(__file__).resolve().parent,
+            capture_output=True, text=True, timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    commit = res.stdout.strip()
+    return commit if res.returncode == 0 and commit else None
+
+
+def _flatten(meta: Mapping, prefix: str = "") -> dict[str, object]:
+    flat: dict[str, object] = {}
+    for key, value in meta.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def _duration(seconds: float) -> str:
+    seconds = float(seconds)
+    if seconds < 120:
+        return f"{seconds:.1f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.2f} h"
+
+
+# --------------------------------------------------------------------------- sections
+
+
+def _table2_display(t2: pd.DataFrame) -> pd.DataFrame:
+    """Table 2 with readable headers: ours / paper per agent, then the U-tests."""
+    out = pd.DataFrame({"Domain": [paper.task_label(t) for t in t2["task"].astype(str)], "N": t2["window"]})
+    agents = [c[: -len("_paper")] for c in t2.columns if c.endswith("_paper")]
+    for agent in agents:
+        label = paper.agent_label(agent)
+        out[f"{label} ours"] = t2[agent].to_numpy()
+        out[f"{label} paper"] = t2[f"{agent}_paper"].to_numpy()
+    for sarsa in SARSA_AGENTS:
+        label = paper.agent_label(sarsa)
+        out[f"U vs {label}"] = t2[f"U_vs_{sarsa}"].to_numpy()
+        out[f"p vs {label}"] = t2[f"p_vs_{sarsa}"].to_numpy()
+    return out
+
+
+def _table2_formats(display: pd.DataFrame) -> dict:
+    """U and p columns of :func:`_table2_display` keep their own formats (no "k" compaction)."""
+    kinds = {"U vs": format_u, "p vs": format_p}
+    return {c: kinds[c[:4]] for c in display.columns if c[:4] in kinds}
+
+
+def _table1_display(t1: pd.DataFrame) -> pd.DataFrame:
+    return pd.DataFrame({
+        "Domain": [paper.task_label(d) for d in t1["domain"].astype(str)],
+        "level": t1["level"].astype(str).to_numpy(),
+        "p": t1["p"].to_numpy(),
+        "SARSA best (ours)": t1["sarsa_best"].to_numpy(),
+        "paper": t1["paper"].to_numpy(),
+        "exact optimum": t1["exact_optimum"].to_numpy(),
+    })
+
+
+def _relative_gap(ours: float, theirs: float) -> float:
+    if math.isnan(ours) or math.isnan(theirs):
+        return math.nan
+    return abs(ours - theirs) / abs(theirs) if theirs != 0 else (0.0 if ours == 0 else math.inf)
+
+
+def _p_relation(p: float) -> str:
+    text = format_p(p)
+    return text.replace("<", "< ") if text.startswith("<") else f"= {text}"
+
+
+def task_summaries(t2: pd.DataFrame, tolerance: float = MATCH_TOLERANCE) -> list[str]:
+    """One paragraph per task with results: which agents are within ``tolerance`` of the paper, and the U-tests."""
+    agents = [c[: -len("_paper")] for c in t2.columns if c.endswith("_paper")]
+    paragraphs = []
+    for _, row in t2.iterrows():
+        task = str(row["task"])
+        run = [a for a in agents if not math.isnan(row[a])]
+        if not run:
+            continue
+        match, differ, unpublished = [], [], []
+        for agent in run:
+            ours, theirs = float(row[agent]), float(row[f"{agent}_paper"])
+            text = f"{paper.agent_label(agent)} {format_number(ours, compact=True)}"
+            gap = _relative_gap(ours, theirs)
+            if math.isnan(gap):
+                unpublished.append(text)
+            elif gap <= tolerance:
+                match.append(f"{text} vs {format_number(theirs, compact=True)}")
+            else:
+                sign = "+" if ours > theirs else "-"
+                differ.append(f"{text} vs {format_number(theirs, compact=True)} ({sign}{100 * gap:.0f}%)")
+        parts = [f"**{paper.task_label(task)}** (last {int(row['window'])} episodes)."]
+        if match:
+            parts.append(f"Within {100 * tolerance:.0f}% of the paper: " + "; ".join(match) + ".")
+        if differ:
+            parts.append(f"Not within {100 * tolerance:.0f}%: " + "; ".join(differ) + ".")
+        if unpublished:
+            parts.append("No published value: " + "; ".join(unpublished) + ".")
+        for sarsa in SARSA_AGENTS:
+            p = float(row[f"p_vs_{sarsa}"])
+            if math.isnan(p):
+                continue
+            verdict = "significant" if p < paper.PAPER_P_BOUND else "not significant"
+            parts.append(
+                f"Rule (Gen 100) vs {paper.agent_label(sarsa)}: U = {format_u(row[f'U_vs_{sarsa}'])}, "
+                f"p {_p_relation(p)} ({verdict} at the paper's p < {paper.PAPER_P_BOUND:g})."
+            )
+        paragraphs.append(" ".join(parts))
+    return paragraphs
+
+
+def _runs_table(online_df: pd.DataFrame) -> pd.DataFrame:
+    """Trials and episodes per trial for every (task, agent)."""
+    df = categorise(online_df)
+    per_trial = df.groupby(["task", "agent", "trial"], observed=True)["episode"].size()
+    grouped = per_trial.groupby(level=["task", "agent"], observed=True)
+    out = pd.DataFrame({"trials": grouped.size(), "episodes per trial": grouped.max()}).reset_index()
+    return pd.DataFrame({
+        "task": [paper.task_label(t) for t in out["task"].astype(str)],
+        "agent": [paper.agent_label(a) for a in out["agent"].astype(str)],
+        "trials": out["trials"].astype(int).to_numpy(),
+        "episodes per trial": out["episodes per trial"].astype(int).to_numpy(),
+    })
+
+
+def _evolution_time(evolution_df: pd.DataFrame) -> pd.DataFrame:
+    """Per task: evolutionary trials, generations, evaluations and wall time.
+
+    ``wall_s`` is taken to be the wall-clock seconds of each generation, so a
+    trial's time is their sum.
+    """
+    df = categorise(evolution_df)
+    rows = []
+    for task, g in df.groupby("task", observed=True):
+        per_trial = g.groupby("trial")
+        rows.append({
+            "task": paper.task_label(str(task)),
+            "trials": int(per_trial.ngroups),
+            "generations": int(g["generation"].max()) + 1,
+            "evaluations": int(g["evaluations"].sum()) if "evaluations" in g else np.nan,
+            "wall time (sum)": _duration(g["wall_s"].sum()) if "wall_s" in g else "",
+        })
+    return pd.DataFrame(rows)
+
+
+def _write_parquet(df: pd.DataFrame, path: Path) -> Path:
+    categorise(df).to_parquet(path, index=False)
+    return path
+
+
+def _schedule_from(df: pd.DataFrame | None, given):
+    """The given schedule, else a per-episode ``p`` column of ``df`` if the engine stored one."""
+    if given is not None or df is None or "p" not in df.columns:
+        return given
+    return df.groupby("episode")["p"].first().sort_index().to_numpy()
+
+
+# --------------------------------------------------------------------------- entry points
+
+
+def write_report(
+    out_dir,
+    online_df: pd.DataFrame,
+    evolution_df: pd.DataFrame | None = None,
+    table1_df: pd.DataFrame | None = None,
+    gen_df: pd.DataFrame | None = None,
+    p_schedule=None,
+    gen_schedule=None,
+    meta: Mapping | None = None,
+    *,
+    samples: str = "episodes",
+) -> Path:
+    """Write ``report.md``, the figures and the tables into ``out_dir``; return the report's path.
+
+    ``meta`` (the run's budget and settings, e.g. trials, generations,
+    episodes, ``wall_s``) is listed verbatim. ``p_schedule`` / ``gen_schedule``
+    are the per-episode difficulties shading Figures 2A / 2B. ``samples``
+    selects the Mann–Whitney samples (see :func:`plasticrl.report.tables.table2`).
+    """
+    started = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = dict(meta or {})
+
+    t2 = table2(online_df, samples=samples)
+    _write_parquet(t2, out / "table2.parquet")
+    _write_parquet(per_trial_means(online_df), out / "per_trial_means.parquet")
+    t1 = None
+    if table1_df is not None:
+        t1 = table1_view(table1_df)
+        _write_parquet(t1, out / "table1_comparison.parquet")
+
+    figure_links = []
+    has_online = not online_df.empty
+    if has_online or (evolution_df is not None and not evolution_df.empty):
+        figures.figure1(evolution_df, online_df if has_online else None, out / "figure1.png")
+        figure_links.append(("Figure 1: evolution (left) and online performance (right)", "figure1.png"))
+    ns_rows = online_df[online_df["task"].astype(str) == "ns_mountain_car"] if has_online else online_df
+    if not ns_rows.empty:
+        figures.figure2a(ns_rows, _schedule_from(ns_rows, p_schedule), out / "figure2a.png")
+        figure_links.append(("Figure 2A: NS mountain car, first 1500 episodes", "figure2a.png"))
+    if gen_df is not None and not gen_df.empty:
+        gen_task = None if gen_df["task"].astype(str).nunique() == 1 else "ns_mountain_car"
+        figures.figure2b(gen_df, _schedule_from(gen_df, gen_schedule), out / "figure2b.png", task=gen_task)
+        figure_links.append(("Figure 2B: generalisation (E, E-M, M, M-H, H every 10 episodes)", "figure2b.png"))
+
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    lines = ["# Toward Nonlinear Local RL Rules through Neuroevolution: reproduction report", "",
+             f"Generated {now}.", ""]
+
+    lines += ["## Budget and run time", ""]
+    flat = _flatten(meta)
+    lines += [f"- `{k}`: {v}" for k, v in flat.items()] or ["- (no run metadata given)"]
+    if isinstance(flat.get("wall_s"), (int, float)):
+        lines.append(f"- total wall time: {_duration(flat['wall_s'])}")
+    lines.append("")
+    if has_online:
+        lines += ["Online evaluation runs:", "", to_markdown(_runs_table(online_df))]
+    if evolution_df is not None and not evolution_df.empty:
+        lines += ["Evolution runs (wall time is the sum of per-generation `wall_s`):", "",
+                  to_markdown(_evolution_time(evolution_df))]
+
+    lines += ["## Software", ""]
+    lines += [f"- {name}: {version}" for name, version in software_versions().items()]
+    lines += [f"- git commit: {git_commit() or 'unknown (no git checkout or no commit)'}", ""]
+
+    lines += ["## Table 2: average return per episode per trial over the last episodes", "",
+              "Ours is the mean over trials of each trial's mean return over its last N episodes "
+              "(N = 200; 500 for the NS mountain car); \"paper\" is the published value. "
+              "U and p: rule_final (Rule (Gen 100)) against each SARSA variant; U is rule_final's statistic "
+              "(pairs where it is larger, ties count half).", "", SAMPLES_TEXT[samples], ""]
+    display = _table2_display(t2)
+    lines += [to_markdown(display, compact=True, formats=_table2_formats(display))]
+    lines += ["### Comparison with the paper", ""]
+    lines += [f"{text}\n" for text in task_summaries(t2)] or ["No online results to compare.\n"]
+
+    if t1 is not None:
+        lines += ["## Table 1: target performance of the mountain car variants", "",
+                  "Best return of SARSA(λ) over all episodes and trials (ours), the paper's Table 1, "
+                  "and the exact optimum where the engine computed one.", "",
+                  to_markdown(_table1_display(t1))]
+
+    if figure_links:
+        lines += ["## Figures", ""]
+        for caption, name in figure_links:
+            lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
+
+    lines += [f"_Report written in {time.perf_counter() - started:.1f} s._", ""]
+    report = out / "report.md"
+    report.write_text("\n".join(lines), encoding="utf-8")
+    return report
+
+
+def _expand(run_dirs_or_glob) -> list[Path]:
+    entries = [run_dirs_or_glob] if isinstance(run_dirs_or_glob, (str, Path)) else list(run_dirs_or_glob)
+    found: list[Path] = []
+    for entry in map(str, entries):
+        matches = sorted(glob.glob(entry, recursive=True)) if glob.has_magic(entry) else [entry]
+        found += [Path(m) for m in matches if Path(m).exists()]
+    return list(dict.fromkeys(found))
+
+
+def find_inputs(run_dirs_or_glob) -> dict[str, list[Path]]:
+    """Input parquet files by role (see :data:`INPUT_FILES`) under the given directories / globs.
+
+    Entries may be directories (searched recursively), parquet files (classified
+    by name) or glob patterns matching either.
+    """
+    found: dict[str, list[Path]] = {role: [] for role in INPUT_FILES}
+    for root in _expand(run_dirs_or_glob):
+        for role, names in INPUT_FILES.items():
+            if root.is_file():
+                found[role] += [root] if root.name in names else []
+            else:
+                found[role] += [p for name in names for p in sorted(root.rglob(name))]
+    return {role: list(dict.fromkeys(paths)) for role, paths in found.items()}
+
+
+def read_tables(paths: Iterable[Path]) -> pd.DataFrame | None:
+    """Concatenate parquet files (label columns back to categoricals); None if there are none."""
+    frames = [pd.read_parquet(p) for p in paths]
+    if not frames:
+        return None
+    frames = [f.astype({c: str for c in f.columns if isinstance(f[c].dtype, pd.CategoricalDtype)}) for f in frames]
+    return categorise(pd.concat(frames, ignore_index=True))
+
+
+def redraw(
+    run_dirs_or_glob,
+    out_dir,
+    *,
+    p_schedule=None,
+    gen_schedule=None,
+    meta: Mapping | None = None,
+    samples: str = "episodes",
+) -> Path:
+    """Rebuild the report from parquet files on disk (no simulation); return the report's path.
+
+    Finds ``online.parquet``, ``evolution.parquet``, ``table1.parquet`` and
+    ``generalisation.parquet`` under ``run_dirs_or_glob`` (a directory, a glob
+    pattern, or a list of them), concatenates each kind and calls
+    :func:`write_report`. The files used are listed in the report's metadata.
+    """
+    inputs = find_inputs(run_dirs_or_glob)
+    if not inputs["online"]:
+        raise ConfigError("redraw", f"no online.parquet found under {run_dirs_or_glob!r}")
+    tables = {role: read_tables(paths) for role, paths in inputs.items()}
+    meta = {**dict(meta or {}),
+            "sources": {role: ", ".join(map(str, paths)) for role, paths in inputs.items() if paths}}
+    return write_report(
+        out_dir, tables["online"], tables["evolution"], tables["table1"], tables["generalisation"],
+        p_schedule, gen_schedule, meta, samples=samples,
+    )

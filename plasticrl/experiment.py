@@ -85,12 +85,14 @@ class Progress:
 
     def __init__(self, what: str, total: int, enabled: bool = True):
         self.what, self.total, self.enabled = what, total, enabled and total > 0
-        self.t0 = time.perf_counter()
+        self.t0 = self.shown = time.perf_counter()
 
     def update(self, done: int, extra: str = "") -> None:
-        if not self.enabled:
+        now = time.perf_counter()
+        if not self.enabled or (done < self.total and now - self.shown < 1.0):
             return
-        el = time.perf_counter() - self.t0
+        self.shown = now
+        el = now - self.t0
         eta = el / done * (self.total - done) if done else math.nan
         end = "\n" if done >= self.total else ""
         sys.stderr.write(f"\r{self.what} {done}/{self.total}  {el:7.1f} s  ETA {eta:7.1f} s  {extra}".rstrip() + " " * 4 + end)

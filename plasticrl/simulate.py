@@ -146,13 +146,14 @@ def run_trial(
 def run_population(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
     W_rules, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,
-    reward_scale, init_weight, first_trial, n_trials, n_episodes, seed, returns, steps, final,
+    reward_scale, init_weight, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps, final,
 ):
     """Trials ``first_trial .. first_trial + n_trials - 1`` of each rule ``W_rules[i]``.
 
-    Fills ``returns[i, k, e]``, ``steps[i, k, e]`` and the final policy weights ``final[i, k]``; trial ``first_trial + k`` of rule ``i`` draws from
-    the stream ``stream_seed(seed, i, first_trial + k)``, so a run split into chunks of trials gives
-    the same numbers as one call.
+    Fills ``returns[i, k, e]``, ``steps[i, k, e]`` and the final policy weights ``final[i, k]``. Trial
+    ``first_trial + k`` of rule ``first_rule + i`` draws from the stream
+    ``stream_seed(seed, first_rule + i, first_trial + k)``, so a run split into chunks of rules or of
+    trials (threads, Ray tasks) gives the same numbers as one call.
     """
     n_rules = W_rules.shape[0]
     for job in prange(n_rules * n_trials):
@@ -161,7 +162,7 @@ def run_population(
         run_trial(
             family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
             W_rules[i], form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,
-            reward_scale, init_weight, n_episodes, stream_seed(seed, i, first_trial + k), returns[i, k], steps[i, k], final[i, k],
+            reward_scale, init_weight, n_episodes, stream_seed(seed, first_rule + i, first_trial + k), returns[i, k], steps[i, k], final[i, k],
         )
 
 
@@ -213,11 +214,12 @@ class Simulator:
         self.cols = order % n_in
         self.n_synapses = int(order.shape[0])
 
-    def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0):
+    def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
+            first_rule: int = 0):
         """Run ``n_trials`` trials of ``n_episodes`` for each rule of ``weights[P, n_w]``.
 
-        Returns a :class:`Rollout`. Trials are numbered from ``first_trial``; their random streams
-        follow the number.
+        Returns a :class:`Rollout`. Rules are numbered from ``first_rule`` and trials from
+        ``first_trial``; their random streams follow the numbers.
         """
         W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
         require(W.shape[1] == self.rule.n_weights, "agent.weights",
@@ -236,7 +238,7 @@ class Simulator:
             ARGMAX_NET if r.argmax == "net" else ARGMAX_ACTIVATION,
             1 if r.recurrent_pre == "current" else 0,
             RESET_NAMES[r.state_reset], bool(r.reset_policy_state),
-            t.reward_scale, r.init_weight, int(first_trial), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64), returns, steps, final,
+            t.reward_scale, r.init_weight, int(first_rule), int(first_trial), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64), returns, steps, final,
         )
         n_in = t.obs_dim + 1 + t.n_actions
         return Rollout(returns, steps, final.reshape(P, n_trials, t.n_actions, n_in))

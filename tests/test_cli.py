@@ -1,0 +1,91 @@
+"""The ``plasticrl`` command end to end, as a subprocess: outputs, determinism, and bad input."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+TINY = ["evaluation.trials=3", "evaluation.episodes=4", "evaluation.progress=false"]
+
+
+def plasticrl(*args, env=None):
+    cmd = [sys.executable, "-c", "from plasticrl.cli import main; main()", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+
+
+def test_rule_run_writes_online_parquet_same_for_1_and_2_threads(tmp_path, cli_env):
+    frames = []
+    for threads in (1, 2):
+        out = tmp_path / f"t{threads}"
+        res = plasticrl("agent=rule", "agent.weights=paper", "task=acrobot", f"threads={threads}", *TINY,
+                        f"hydra.run.dir={out}", env=cli_env)
+        assert res.returncode == 0, res.stderr
+        assert "paper, Table 2 rule_final: -74" in res.stdout
+        frames.append(pd.read_parquet(out / "online.parquet"))
+    df = frames[0]
+    assert list(df.columns) == ["agent", "task", "trial", "episode", "return", "steps"]
+    assert len(df) == 12 and set(df["agent"]) == {"rule_paper"} and isinstance(df["agent"].dtype, pd.CategoricalDtype)
+    pd.testing.assert_frame_equal(frames[0], frames[1])
+
+
+def test_evolve_then_test_saved_rule(tmp_path, cli_env):
+    out = tmp_path / "evo"
+    res = plasticrl("task=mountain_car", "evolution.trials=2", "evolution.generations=3", "optimizer.population=12",
+                    *TINY, f"hydra.run.dir={out}", env=cli_env)
+    assert res.returncode == 0, res.stderr
+    evo = pd.read_parquet(out / "evolution.parquet")
+    assert list(evo.columns)[:8] == ["task", "trial", "generation", "best", "mean", "worst", "best_ever", "evaluations"]
+    assert len(evo) == 6 and (evo["evaluations"] == 12).all() and (evo["best"] >= evo["worst"]).all()
+    online = pd.read_parquet(out / "online.parquet")
+    assert set(online["agent"]) == {"rule_gen0", "rule_final"}
+    rule = json.loads((out / "rule_final.json").read_text())
+    assert rule["fitness"] == pytest.approx(evo["best_ever"].max())
+    again = tmp_path / "again"
+    res = plasticrl("agent=rule", f"agent.weights={out / 'rule_final.json'}", "task=mountain_car", *TINY,
+                    f"hydra.run.dir={again}", env=cli_env)
+    assert res.returncode == 0, res.stderr
+    tested = pd.read_parquet(again / "online.parquet")
+    ours = online[online["agent"] == "rule_final"]
+    np.testing.assert_array_equal(tested["return"].to_numpy(), ours["return"].to_numpy())
+
+
+@pytest.fixture(scope="module")
+def bad_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("files")
+    (d / "malformed.json").write_text("{not json")
+    (d / "short.json").write_text(json.dumps({"form": 3, "weights": [0.1, 0.2, 0.3, 0.4, 0.5]}))
+    return d
+
+
+BAD = [
+    (["task=nope"], "task: unknown choice 'nope'; allowed:"),
+    (["agent=rule", "evaluation.trials=-3"], "evaluation.trials: must be an integer >= 1, got -3"),
+    (["agent=rule", "evaluation.episodes=0"], "evaluation.episodes: must be an integer >= 1"),
+    (["agent=rule", "agent.weights=paper", "rule=eq1", "rule.window=0"], "rule.window: must be an integer >= 1"),
+    (["agent=rule", "agent.weights={d}/missing.json"], "agent.weights: no rule file at"),
+    (["agent=rule", "agent.weights={d}/malformed.json"], "agent.weights:"),
+    (["agent=rule", "agent.weights={d}/short.json"], "agent.weights:"),
+    (["optimizer.population=2"], "optimizer.population"),
+    (["optimizer.mutation_prob=1.5"], "optimizer.mutation_prob"),
+    (["optimizer.mutation_scale=-1"], "optimizer.mutation_scale"),
+    (["observability=half"], "observability: must be one of"),
+    (["evaluation.trails=3"], "evaluation.trails"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD)
+def test_bad_input_one_line_error_nothing_touched(args, message, bad_files, tmp_path, cli_env):
+    earlier = tmp_path / "earlier"
+    earlier.mkdir()
+    (earlier / "online.parquet").write_bytes(b"earlier results")
+    args = [a.format(d=bad_files) for a in args]
+    res = plasticrl(*args, f"hydra.run.dir={earlier}", env=cli_env)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("plasticrl: error: ")
+    assert message in lines[0]
+    assert sorted(p.name for p in earlier.iterdir()) == ["online.parquet"]
+    assert (earlier / "online.parquet").read_bytes() == b"earlier results"

@@ -1,0 +1,83 @@
+"""The training phase in process: resume after a kill equals an uninterrupted run; local equals Ray."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from plasticrl import evolution
+from plasticrl.evolution import LocalBackend
+from plasticrl.experiment import prepare
+from plasticrl.simulate import Simulator
+
+from .conftest import compose_cfg, make_task
+
+SMALL = ["evolution.trials=2", "evolution.generations=4", "optimizer.population=8",
+         "evaluation.trials=2", "evaluation.episodes=3", "evaluation.progress=false"]
+
+
+def _tables(out):
+    evo = pd.read_parquet(out / "evolution.parquet").drop(columns=["wall_s"])
+    return evo, pd.read_parquet(out / "online.parquet"), (out / "rule_final.json").read_text()
+
+
+@pytest.mark.parametrize("task, opt", [("acrobot", "cosyne"), ("cart_pole", "cma_cosyne")])
+def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt):
+    extra = ["task.max_steps=300", "optimizer.cma_iterations=2"] if task == "cart_pole" else []
+    cfg = compose_cfg(f"task={task}", f"optimizer={opt}", *SMALL, *extra)
+    whole = tmp_path / "whole"
+    prepare(cfg.copy()).run(whole)
+
+    calls = {"n": 0}
+    original = evolution.Fitness.__call__
+
+    def dying(self, X):
+        calls["n"] += 1
+        if calls["n"] == 6:
+            raise KeyboardInterrupt("killed")
+        return original(self, X)
+
+    cut = tmp_path / "cut"
+    monkeypatch.setattr(evolution.Fitness, "__call__", dying)
+    with pytest.raises(KeyboardInterrupt):
+        prepare(cfg.copy()).run(cut)
+    assert (cut / "checkpoint.pkl").exists() and not (cut / "evolution.parquet").exists()
+    monkeypatch.setattr(evolution.Fitness, "__call__", original)
+    prepare(cfg.copy()).run(cut)
+    for a, b in zip(_tables(whole), _tables(cut)):
+        if isinstance(a, pd.DataFrame):
+            pd.testing.assert_frame_equal(a, b)
+        else:
+            assert a == b
+
+
+def test_best_ever_is_monotone_and_fitness_follows_section_3_5(tmp_path):
+    cfg = compose_cfg("task=mountain_car", *SMALL)
+    out = tmp_path / "run"
+    prepare(cfg).run(out)
+    evo = pd.read_parquet(out / "evolution.parquet")
+    for _, g in evo.groupby("trial"):
+        assert np.all(np.diff(g["best_ever"].to_numpy()) >= 0)
+        assert np.all(g["best_ever"].to_numpy() >= g["best"].to_numpy())
+    # fitness = mean of the last 3 of 10 episodes of one trial (Section 3.5)
+    sim = Simulator(make_task("mountain_car"))
+    fit = evolution.Fitness(LocalBackend(sim), 1, 10, 3, seed=0, trial=0)
+    X = np.random.default_rng(0).uniform(-1, 1, (4, 6))
+    f = fit(X)
+    seed = int(evolution.stream_seed(np.uint64(0), 1_000_003, 0))
+    R = sim.run(X, 1, 10, seed).returns
+    np.testing.assert_array_equal(f, R[:, 0, -3:].mean(axis=1))
+
+
+def test_ray_backend_equals_local():
+    pytest.importorskip("ray")
+    import ray
+
+    sim = Simulator(make_task("acrobot"))
+    X = np.random.default_rng(1).uniform(-1, 1, (7, 6))
+    cfg = compose_cfg("evaluation.backend=ray", "ray.chunks=3")
+    try:
+        ray_backend = evolution.make_backend(cfg, sim)
+        got = ray_backend(X, 2, 3, 99)
+    finally:
+        ray.shutdown()
+    np.testing.assert_array_equal(got, LocalBackend(sim)(X, 2, 3, 99))

@@ -28,5 +28,18 @@ test-slow: install
 bench: install
 	$(PY) benchmarks/bench.py
 
+# The paper's tables and figures, with our numbers beside the paper's: outputs/reproduce/<budget>/report.md.
+# Rerunning either continues where it stopped.
+reproduce-quick: install
+	$(CLI) +experiment=reproduce_quick
+
+reproduce: install
+	$(CLI) +experiment=reproduce
+
+# Redraw a report from existing parquet files, no simulation: make report DIR=outputs/reproduce/quick
+DIR ?= outputs/reproduce/quick
+report: install
+	$(PY) -m plasticrl.report $(DIR)
+
 clean:
 	rm -rf $(VENV) outputs multirun

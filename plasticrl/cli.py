@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from .errors import ConfigError
 
 CONF_DIR = str((Path(__file__).resolve().parent.parent / "conf"))
-GROUPS = ("task", "agent", "optimizer", "rule")
+GROUPS = ("task", "agent", "optimizer", "rule", "experiment")
 
 if not OmegaConf.has_resolver("dirname"):
     OmegaConf.register_new_resolver("dirname", lambda s: s.replace("/", "_") if s else "default")

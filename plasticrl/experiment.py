@@ -21,7 +21,7 @@ from .errors import ConfigError, require
 from .io import load_rule, online_frame, write_parquet
 from .simulate import RuleSettings, Simulator
 
-AGENTS = ("rule", "evolve", "sarsa")
+AGENTS = ("rule", "evolve", "sarsa", "reproduce")
 
 
 def _int(cfg: DictConfig, key: str, low: int = 1) -> int:
@@ -174,9 +174,13 @@ def prepare(cfg: DictConfig) -> Job:
 
         return Job(agent, task, run)
     if agent == "sarsa":
-        from .sarsa.experiment import prepare_sarsa
+        from .baseline import prepare_sarsa
 
         return Job(agent, task, prepare_sarsa(cfg, task, test_spec(cfg)))
+    if agent == "reproduce":
+        from .reproduce import prepare_reproduce
+
+        return Job(agent, task, prepare_reproduce(cfg, task, rule_settings(cfg), test_spec(cfg)))
     from .evolution import prepare_evolution
 
     return Job(agent, task, prepare_evolution(cfg, task, rule_settings(cfg), test_spec(cfg)))

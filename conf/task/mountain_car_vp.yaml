@@ -7,3 +7,5 @@ reward_scale: 100.0        # rewards {-100, -1, 0} divided by 100 -> [-1, 0]
 physics:
   velocity_penalty: -100.0
 paper_rule: null
+reproduce: [table1]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
+quick: {evolution_trials: 1, generations: 1, test_trials: 5, max_steps: 1000}   # the reduced budget of `make reproduce-quick`

@@ -34,7 +34,7 @@ AGENT_LABELS: dict[str, str] = {
     "rule_final": "Rule (Gen 100)",
     "sarsa_full": "SARSA (full)",
     "sarsa_partial": "SARSA (partial)",
-    "rule_paper": "Rule (paper settings)",
+    "rule_paper": "Rule (Table 4 weights)",
 }
 
 #: Which paper column an agent is compared against (identity unless listed).

@@ -130,7 +130,7 @@ def _duration(seconds: float) -> str:
 def _table2_display(t2: pd.DataFrame) -> pd.DataFrame:
     """Table 2 with readable headers: ours / paper per agent, then the U-tests."""
     out = pd.DataFrame({"Domain": [paper.task_label(t) for t in t2["task"].astype(str)], "N": t2["window"]})
-    agents = [c[: -len("_paper")] for c in t2.columns if c.endswith("_paper")]
+    agents = [c for c in t2.columns if f"{c}_paper" in t2.columns]  # "rule_paper" itself ends in _paper
     for agent in agents:
         label = paper.agent_label(agent)
         out[f"{label} ours"] = t2[agent].to_numpy()
@@ -172,7 +172,7 @@ def _p_relation(p: float) -> str:
 
 def task_summaries(t2: pd.DataFrame, tolerance: float = MATCH_TOLERANCE) -> list[str]:
     """One paragraph per task with results: which agents are within ``tolerance`` of the paper, and the U-tests."""
-    agents = [c[: -len("_paper")] for c in t2.columns if c.endswith("_paper")]
+    agents = [c for c in t2.columns if f"{c}_paper" in t2.columns]  # "rule_paper" itself ends in _paper
     paragraphs = []
     for _, row in t2.iterrows():
         task = str(row["task"])

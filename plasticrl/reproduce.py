@@ -1,0 +1,96 @@
+"""``agent=reproduce``: one task's share of the paper's tables and figures, part by part.
+
+Parts (``task.reproduce`` lists a task's): ``evolve`` (training + testing of the gen-0 and best rules,
+:mod:`plasticrl.evolution`), ``paper`` (Table 4's rule), ``sarsa_full`` / ``sarsa_partial`` (the
+baseline), ``generalisation`` (Figure 2B: the evolved NS rule on ``task.generalisation``'s schedule) and
+``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
+and training resumes from its checkpoint, so a rerun continues where the last one stopped. The
+report (:mod:`plasticrl.report`) reads the tables back from the folders.
+"""
+
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from .baseline import sarsa_online
+from .envs import Task, build_task
+from .errors import require
+from .io import load_rule, write_parquet
+from .simulate import RuleSettings, Simulator
+
+PARTS = ("evolve", "paper", "sarsa_full", "sarsa_partial", "generalisation", "table1")
+
+
+def generalisation_task(cfg: DictConfig) -> tuple[Task, int]:
+    """The task with Figure 2B's schedule (``task.generalisation``) and its number of episodes."""
+    g = cfg.task.get("generalisation")
+    require(g is not None, "task.generalisation", f"task {cfg.task.name!r} defines no generalisation schedule")
+    tcfg = OmegaConf.to_container(cfg.task, resolve=True)
+    tcfg["schedule"] = {**tcfg["schedule"], "levels": list(g.levels), "block": int(g.block)}
+    return build_task(tcfg, str(cfg.observability)), int(g.episodes)
+
+
+def prepare_reproduce(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> Callable[[Path], list[str]]:
+    from .evolution import prepare_evolution
+    from .experiment import TestSpec, paper_weights, run_test_phase, summary_line
+    from .sarsa import SarsaSettings
+
+    parts = list(cfg.agent.parts)
+    bad = [p for p in parts if p not in PARTS]
+    require(not bad, "agent.parts", f"unknown part {bad[0] if bad else ''!r}; allowed: {list(PARTS)}")
+    evolve = prepare_evolution(cfg, task, rule, spec) if "evolve" in parts else None
+    sarsa = {}
+    for part in ("sarsa_full", "sarsa_partial"):
+        if part in parts:
+            obs = part.split("_")[1]
+            sarsa[part] = (build_task(cfg.task, obs), SarsaSettings.from_mapping(OmegaConf.to_container(cfg.task.sarsa[obs], resolve=True)))
+    if "generalisation" in parts:
+        require("evolve" in parts, "agent.parts", "'generalisation' tests the evolved rule: list 'evolve' before it")
+        gen_task, gen_episodes = generalisation_task(cfg)
+    if "paper" in parts and cfg.task.get("paper_rule") is None:
+        parts.remove("paper")
+
+    def run(out: Path) -> list[str]:
+        lines = []
+        for part in parts:
+            d = out / part
+            t0 = time.perf_counter()
+            if part == "evolve":
+                lines += evolve(d) if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
+            elif part == "paper":
+                if not (d / "online.parquet").exists():
+                    df = run_test_phase(Simulator(task, rule), paper_weights(cfg, rule), spec, "rule_paper")
+                    write_parquet(df, d / "online.parquet")
+                df = pd.read_parquet(d / "online.parquet")
+                lines.append(summary_line(df, task.name, "rule_paper", spec.last, "rule_final"))
+            elif part in sarsa:
+                if not (d / "online.parquet").exists():
+                    t, s = sarsa[part]
+                    write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part), d / "online.parquet")
+                df = pd.read_parquet(d / "online.parquet")
+                lines.append(summary_line(df, task.name, part, spec.last, part))
+            elif part == "generalisation":
+                if not (d / "generalisation.parquet").exists():
+                    w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)
+                    gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress)
+                    df = run_test_phase(Simulator(gen_task, rule), w, gspec, "rule_final")
+                    df["p"] = gen_task.level_of_episode(gen_episodes)[df["episode"].to_numpy()]
+                    write_parquet(df, d / "generalisation.parquet")
+                lines.append(f"generalisation: {d / 'generalisation.parquet'}")
+            elif part == "table1":
+                if not (d / "table1.parquet").exists():
+                    from .sarsa import table1
+
+                    budget = OmegaConf.to_container(cfg.agent.table1, resolve=True)
+                    grid = int(budget.pop("grid"))
+                    budget = {k: tuple(v) if isinstance(v, list) else v for k, v in budget.items()}
+                    write_parquet(table1(budget, grid=grid, seed=spec.seed), d / "table1.parquet")
+                lines.append(f"table1: {d / 'table1.parquet'}")
+            lines.append(f"  ({part}: {time.perf_counter() - t0:.1f} s)")
+        return lines
+
+    return run

@@ -13,7 +13,7 @@ TINY = ["evaluation.trials=3", "evaluation.episodes=4", "evaluation.progress=fal
 
 def plasticrl(*args, env=None):
     cmd = [sys.executable, "-c", "from plasticrl.cli import main; main()", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=3600)
 
 
 def test_rule_run_writes_online_parquet_same_for_1_and_2_threads(tmp_path, cli_env):

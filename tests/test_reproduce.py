@@ -1,0 +1,62 @@
+"""The reproduction pipeline's wiring on a tiny budget, and the full quick budget behind ``-m slow``."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from plasticrl.report.paper import TABLE2
+
+from .conftest import compose_cfg
+from .test_cli import plasticrl
+
+TINY = ["evolution.generations=2", "evolution.trials=1", "evaluation.trials=2", "evaluation.episodes=12",
+        "optimizer.population=8", "optimizer.cma_iterations=2", "agent.table1.trials=1", "agent.table1.episodes=3",
+        "agent.table1.grid=100", "task.max_steps=200"]
+
+
+def test_generalisation_schedule_covers_all_ordered_pairs():
+    g = compose_cfg("task=ns_mountain_car").task.generalisation
+    levels = list(g.levels)
+    pairs = {(a, b) for a, b in zip(levels, levels[1:])}
+    assert len(levels) * g.block == g.episodes == 210
+    assert pairs == {(a, b) for a in (0, 0.25, 0.5, 0.75, 1) for b in (0, 0.25, 0.5, 0.75, 1) if a != b}
+
+
+def _check_report(root):
+    report = (root / "report.md").read_text()
+    for name in ("figure1.png", "figure2a.png", "figure2b.png", "table2.parquet", "table1_comparison.parquet"):
+        assert (root / name).stat().st_size > 0, name
+    t2 = pd.read_parquet(root / "table2.parquet")
+    assert set(t2["task"]) >= set(TABLE2)
+    for task, row in TABLE2.items():
+        for value in row.values():
+            assert f"{value:.1f}" in report or f"{value / 1000:g}k" in report
+    assert "p vs SARSA (full)" in report and "Table 1" in report
+
+
+def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
+    sweep = tmp_path / "quick"
+    res = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "report:" in res.stdout
+    _check_report(sweep)
+    online = pd.read_parquet(sweep / "acrobot" / "evolve" / "online.parquet")
+    assert online["trial"].nunique() == 2 and online["episode"].nunique() == 12
+    # rerunning resumes: every part is found done, nothing is recomputed
+    again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)
+    assert again.returncode == 0 and "evolve: done earlier" in again.stdout
+    # redrawing from the parquet files alone
+    out = tmp_path / "redrawn"
+    res = subprocess.run([sys.executable, "-m", "plasticrl.report", str(sweep), str(out)], capture_output=True, text=True, env=cli_env)
+    assert res.returncode == 0, res.stderr
+    _check_report(out)
+
+
+@pytest.mark.slow
+def test_reproduce_quick_full_budget(tmp_path, cli_env):
+    sweep = tmp_path / "quick"
+    res = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", env=cli_env)
+    assert res.returncode == 0, res.stderr[-3000:]
+    _check_report(sweep)

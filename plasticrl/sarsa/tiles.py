@@ -1,0 +1,82 @@
+"""Hashed grid tile coding after Richard Sutton's tile-coding software (``GetTiles``/``tiles``, 2000).
+
+The float variables are expected already scaled so that one unit is one tile width (here: one of the
+``nD`` intervals of a variable's range; see :func:`scale_unit`). For ``n_tilings`` tilings:
+
+* quantise: ``q_i = floor(x_i * n_tilings)`` (tile width is ``n_tilings`` in quantised units);
+* tiling ``j``: ``coord_i = q_i - mod(q_i - base_i, n_tilings)`` with ``base_i = j * (1 + 2 i)`` —
+  each tiling is displaced by ``1 + 2 i`` quantised units in dimension ``i`` (Sutton's asymmetric
+  displacement);
+* the coordinate vector is ``[coord_0 .. coord_{F-1}, j, ints_0 .. ints_{K-1}]``;
+* hashed by Sutton's ``hash_UNH``: ``sum_k RNDSEQ[(c_k + 449 k) mod 2048]  mod memory``.
+
+``RNDSEQ`` (2048 unsigned 32-bit numbers; Sutton fills it from C's ``rand()``) comes here from a fixed
+SplitMix64 seed, so tile indices are identical on every machine and run. Sutton's code works in
+32-bit ``float``; this one in float64 (only matters for points within ~1e-7 of a tile boundary).
+"""
+
+import numpy as np
+from numba import njit
+
+from ..rng import next_u64
+
+RNDSEQ_SIZE = 2048
+HASH_INCREMENT = 449
+RNDSEQ_SEED = 0x5EED_711E5  # fixed: the hash table is part of the feature definition
+
+
+def make_rndseq(seed: int = RNDSEQ_SEED) -> np.ndarray:
+    """Sutton's table of 2048 random unsigned 32-bit numbers, from a SplitMix64 stream (low 32 bits)."""
+    state = np.array([seed % 2**64], dtype=np.uint64)
+    out = np.empty(RNDSEQ_SIZE, dtype=np.int64)
+    for k in range(RNDSEQ_SIZE):
+        out[k] = int(next_u64(state)) & 0xFFFFFFFF
+    return out
+
+
+RNDSEQ = make_rndseq()
+
+
+def scale_unit(value, lo, hi, intervals):
+    """Scale ``value`` on ``[lo, hi]`` so that ``intervals`` tile widths span the range."""
+    return (value - lo) / (hi - lo) * intervals
+
+
+@njit(cache=True, inline="always")
+def _mod(n, k):
+    """``n mod k`` in ``[0, k)`` for negative ``n`` too (Sutton's ``mod``)."""
+    r = n % k
+    return r + k if r < 0 else r
+
+
+@njit(cache=True)
+def tiles(floats, n_floats, ints, n_ints, n_tilings, memory, rndseq, out):
+    """Sutton's ``GetTiles``: write the ``n_tilings`` tile indices of ``(floats[:n_floats], ints[:n_ints])``
+    into ``out[:n_tilings]`` (each in ``[0, memory)``)."""
+    for j in range(n_tilings):
+        s = np.int64(0)
+        for i in range(n_floats):
+            q = np.int64(np.floor(floats[i] * n_tilings))
+            c = q - _mod(q - j * (1 + 2 * i), n_tilings)
+            s += rndseq[_mod(c + HASH_INCREMENT * i, RNDSEQ_SIZE)]
+        s += rndseq[_mod(j + HASH_INCREMENT * n_floats, RNDSEQ_SIZE)]
+        for k in range(n_ints):
+            s += rndseq[_mod(ints[k] + HASH_INCREMENT * (n_floats + 1 + k), RNDSEQ_SIZE)]
+        out[j] = _mod(s, memory)
+
+
+@njit(cache=True)
+def tiles_per_action(floats, n_floats, n_actions, n_tilings, memory, rndseq, out):
+    """Tiles of ``floats[:n_floats]`` with each action ``a`` as the one integer: ``out[a, j]`` equals
+    ``tiles(floats, n_floats, [a], 1, ...)[j]``. The float part of each tiling's hash sum is computed once
+    and the action's term added per action (the sum is the same, so are the indices)."""
+    pos_a = HASH_INCREMENT * (n_floats + 1)
+    for j in range(n_tilings):
+        s = np.int64(0)
+        for i in range(n_floats):
+            q = np.int64(np.floor(floats[i] * n_tilings))
+            c = q - _mod(q - j * (1 + 2 * i), n_tilings)
+            s += rndseq[_mod(c + HASH_INCREMENT * i, RNDSEQ_SIZE)]
+        s += rndseq[_mod(j + HASH_INCREMENT * n_floats, RNDSEQ_SIZE)]
+        for a in range(n_actions):
+            out[a, j] = _mod(s + rndseq[_mod(a + pos_a, RNDSEQ_SIZE)], memory)

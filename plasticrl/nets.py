@@ -75,7 +75,7 @@ def synapse_order(obs_dim: int, n_out: int, major: str = "output", bias: str = "
     return np.asarray(order, dtype=np.int64)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def policy_forward(W, u, net, out):
     """``net = W @ u``, ``out = tanh(net)``."""
     n_out, n_in = W.shape
@@ -87,7 +87,7 @@ def policy_forward(W, u, net, out):
         out[j] = np.tanh(s)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def select_action(net, out, argmax_mode, rng):
     """Argmax over ``net`` (or ``out``) with a uniformly random tie-break."""
     v = net if argmax_mode == ARGMAX_NET else out
@@ -108,12 +108,12 @@ def select_action(net, out, argmax_mode, rng):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def squash(x):
     return 8.0 * x / (1.0 + abs(x))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sweep_eq3(Wf, rows, cols, pre, post, r, w, y, reset_each):
     """Eq. 3 over all synapses in order; returns the rule's recurrent state after the sweep."""
     w0, w1, w2, w3, w4, w5 = w[0], w[1], w[2], w[3], w[4], w[5]
@@ -131,7 +131,7 @@ def sweep_eq3(Wf, rows, cols, pre, post, r, w, y, reset_each):
     return y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sweep_eq2(Wf, rows, cols, pre_n, post_n, pre, post, r, w, y, reset_each):
     """Eq. 2 over all synapses in order; returns the rule's recurrent state after the sweep."""
     c = w[5] * r + w[6]
@@ -148,7 +148,7 @@ def sweep_eq2(Wf, rows, cols, pre_n, post_n, pre, post, r, w, y, reset_each):
     return y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def sweep_eq1(Wf, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, y, reset_each):
     """Eq. 1 with window ``m = Hr.shape[0]`` over all synapses; histories already hold time ``t``.
 

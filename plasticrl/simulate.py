@@ -38,7 +38,7 @@ from .nets import (
 from .rng import stream_seed
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_trial(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
     w, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,
@@ -142,7 +142,7 @@ def run_trial(
         final[s] = Wf[s]
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, error_model="numpy")
 def run_population(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
     W_rules, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,

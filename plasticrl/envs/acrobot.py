@@ -37,7 +37,7 @@ PARAM_NAMES = (
 M1, M2, L1, LC1, LC2, I1, I2, G, MAXV1, MAXV2, TORQUE, DT, INTEGRATOR, SUBSTEPS, N_ACT = range(len(PARAM_NAMES))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reset(state, params):
     state[0] = 0.0
     state[1] = 0.0
@@ -45,7 +45,7 @@ def reset(state, params):
     state[3] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _accel(t1, t2, dt1, dt2, a, params):
     m1 = params[M1]
     m2 = params[M2]
@@ -69,7 +69,7 @@ def _accel(t1, t2, dt1, dt2, a, params):
     return ddt1, ddt2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wrap(x):
     two_pi = 2.0 * np.pi
     while x > np.pi:
@@ -79,7 +79,7 @@ def _wrap(x):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _clip(x, m):
     if x > m:
         return m
@@ -88,7 +88,7 @@ def _clip(x, m):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step(state, action, params):
     """Advance one decision; returns ``(reward, terminal)``."""
     a = params[TORQUE] * (2.0 * action / (params[N_ACT] - 1.0) - 1.0)

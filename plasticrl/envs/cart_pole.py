@@ -36,7 +36,7 @@ PARAM_NAMES = (
 GRAV, MCART, MPOLE, HALF_LEN, FORCE, DT, INTEGRATOR, SUBSTEPS, X_THR, TH_THR, START_TH, N_ACT = range(len(PARAM_NAMES))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reset(state, params):
     state[0] = 0.0
     state[1] = 0.0
@@ -44,7 +44,7 @@ def reset(state, params):
     state[3] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _accel(theta, theta_dot, force, params):
     total = params[MCART] + params[MPOLE]
     pml = params[MPOLE] * params[HALF_LEN]
@@ -56,7 +56,7 @@ def _accel(theta, theta_dot, force, params):
     return xacc, thetaacc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step(state, action, params):
     """Advance one decision; returns ``(reward, terminal)``."""
     f = params[FORCE] * (2.0 * action / (params[N_ACT] - 1.0) - 1.0)

@@ -8,7 +8,7 @@ MOUNTAIN_CAR, ACROBOT, CART_POLE = 0, 1, 2
 MAX_STATE = 4
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def env_reset(family, state, params):
     if family == MOUNTAIN_CAR:
         mountain_car.reset(state, params)
@@ -18,7 +18,7 @@ def env_reset(family, state, params):
         cart_pole.reset(state, params)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def env_step(family, state, action, params):
     """One decision of the family's dynamics: ``(reward, terminal)``."""
     if family == MOUNTAIN_CAR:
@@ -28,7 +28,7 @@ def env_step(family, state, action, params):
     return cart_pole.step(state, action, params)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def observe(state, obs_idx, center, half, out):
     """Write the observed state variables, as ``(s - center) / half``, into ``out[:len(obs_idx)]``."""
     for k in range(obs_idx.shape[0]):

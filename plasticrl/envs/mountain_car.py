@@ -36,13 +36,13 @@ FORCE, GRAVITY, MAX_SPEED, MIN_POS, MAX_POS, GOAL_POS, GOAL_INCL, VP_PENALTY, VP
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reset(state, params):
     state[0] = params[START_X]
     state[1] = params[START_V]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def step(state, action, params):
     """Advance one decision; returns ``(reward, terminal)``."""
     x = state[0]

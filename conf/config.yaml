@@ -37,7 +37,7 @@ hydra:
     dir: outputs/${agent.name}/${task.name}/${dirname:${hydra:job.override_dirname}}
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
-    subdir: ${hydra:job.override_dirname}
+    subdir: ${agent.name}/${task.name}/${dirname:${hydra:job.override_dirname}}
   job:
     chdir: false
     config:

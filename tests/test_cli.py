@@ -89,3 +89,14 @@ def test_bad_input_one_line_error_nothing_touched(args, message, bad_files, tmp_
     assert message in lines[0]
     assert sorted(p.name for p in earlier.iterdir()) == ["online.parquet"]
     assert (earlier / "online.parquet").read_bytes() == b"earlier results"
+
+
+def test_parallel_sweep_gives_every_job_its_own_directory(tmp_path, cli_env):
+    sweep = tmp_path / "sweep"
+    res = plasticrl("-m", "hydra/launcher=local", "agent=rule", "agent.weights=paper", "task=mountain_car,acrobot",
+                    "seed=0,1", "threads=1", *TINY, f"hydra.sweep.dir={sweep}", env=cli_env)
+    assert res.returncode == 0, res.stderr[-2000:]
+    found = sorted(p.relative_to(sweep).parts[:2] + (p.parent.name,) for p in sweep.rglob("online.parquet"))
+    assert len(found) == 4 and len(set(found)) == 4
+    tasks = {pd.read_parquet(p)["task"].iloc[0] for p in sweep.rglob("online.parquet")}
+    assert tasks == {"mountain_car", "acrobot"}

@@ -50,16 +50,23 @@ def _mod(n, k):
 
 
 @njit(cache=True)
+def _tiling_sum(floats, n_floats, n_tilings, j, rndseq):
+    """Hash sum of tiling ``j``'s float coordinates and the tiling index (Sutton's ``GetTiles``):
+    each coordinate ``q_i = floor(x_i * nT)`` is moved down to the tiling's grid, offset by ``j (1 + 2i)``."""
+    s = np.int64(0)
+    for i in range(n_floats):
+        q = np.int64(np.floor(floats[i] * n_tilings))
+        c = q - _mod(q - j * (1 + 2 * i), n_tilings)
+        s += rndseq[_mod(c + HASH_INCREMENT * i, RNDSEQ_SIZE)]
+    return s + rndseq[_mod(j + HASH_INCREMENT * n_floats, RNDSEQ_SIZE)]
+
+
+@njit(cache=True)
 def tiles(floats, n_floats, ints, n_ints, n_tilings, memory, rndseq, out):
     """Sutton's ``GetTiles``: write the ``n_tilings`` tile indices of ``(floats[:n_floats], ints[:n_ints])``
     into ``out[:n_tilings]`` (each in ``[0, memory)``)."""
     for j in range(n_tilings):
-        s = np.int64(0)
-        for i in range(n_floats):
-            q = np.int64(np.floor(floats[i] * n_tilings))
-            c = q - _mod(q - j * (1 + 2 * i), n_tilings)
-            s += rndseq[_mod(c + HASH_INCREMENT * i, RNDSEQ_SIZE)]
-        s += rndseq[_mod(j + HASH_INCREMENT * n_floats, RNDSEQ_SIZE)]
+        s = _tiling_sum(floats, n_floats, n_tilings, j, rndseq)
         for k in range(n_ints):
             s += rndseq[_mod(ints[k] + HASH_INCREMENT * (n_floats + 1 + k), RNDSEQ_SIZE)]
         out[j] = _mod(s, memory)
@@ -72,11 +79,6 @@ def tiles_per_action(floats, n_floats, n_actions, n_tilings, memory, rndseq, out
     and the action's term added per action (the sum is the same, so are the indices)."""
     pos_a = HASH_INCREMENT * (n_floats + 1)
     for j in range(n_tilings):
-        s = np.int64(0)
-        for i in range(n_floats):
-            q = np.int64(np.floor(floats[i] * n_tilings))
-            c = q - _mod(q - j * (1 + 2 * i), n_tilings)
-            s += rndseq[_mod(c + HASH_INCREMENT * i, RNDSEQ_SIZE)]
-        s += rndseq[_mod(j + HASH_INCREMENT * n_floats, RNDSEQ_SIZE)]
+        s = _tiling_sum(floats, n_floats, n_tilings, j, rndseq)
         for a in range(n_actions):
             out[a, j] = _mod(s + rndseq[_mod(a + pos_a, RNDSEQ_SIZE)], memory)

@@ -38,7 +38,23 @@ hydra:
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${agent.name}/${task.name}/${dirname:${hydra:job.override_dirname}}
+  help:
+    app_name: plasticrl
+    header: |
+      plasticrl: evolved nonlinear local RL rules (the paper's protocol), SARSA(lambda) baseline, reproduction.
+
+      Examples:
+        plasticrl agent=rule agent.weights=paper task=acrobot     test a Table 4 rule (30 trials x 1000 episodes)
+        plasticrl task=acrobot optimizer=cosyne rule=eq2 seed=3   evolve, then test the gen-0 and best rules
+        plasticrl agent=sarsa task=cart_pole observability=full   the SARSA(lambda) baseline
+        plasticrl +experiment=reproduce_quick                     every table and figure, reduced budget
+        plasticrl -m task=mountain_car,acrobot seed=0,1           a sweep (hydra/launcher=local: parallel)
+      Outputs: outputs/<agent>/<task>/<overrides>/ (online.parquet, evolution.parquet, rule_*.json).
+      Fitness is maximised. Readings the paper leaves open: policy.* and rule.* (docs/semantics.md).
+    footer: |
+      Print the composed config without running: plasticrl --cfg job [overrides]. Hydra's own options: --hydra-help.
   job:
+    name: plasticrl
     chdir: false
     config:
       override_dirname:

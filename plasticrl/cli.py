@@ -79,7 +79,11 @@ def _app(cfg: DictConfig) -> None:
         fail(str(err))
     set_threads(cfg)
     out = Path(HydraConfig.get().runtime.output_dir)
-    for line in job.run(out):
+    try:
+        lines = job.run(out)
+    except ConfigError as err:  # found only while running, e.g. a checkpoint of other settings
+        fail(str(err))
+    for line in lines:
         print(line)
 
 

@@ -143,9 +143,12 @@ def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
         ckpt_path = out / "checkpoint.pkl"
         state = {"hash": chash, "trial": 0, "opt": None, "calls": 0, "rows": [], "gen0": [], "best": [], "done": False}
         if ckpt_path.exists():
-            with open(ckpt_path, "rb") as fh:
-                state = pickle.load(fh)
-            if state["hash"] != chash:
+            try:
+                with open(ckpt_path, "rb") as fh:
+                    state = pickle.load(fh)
+            except Exception as err:
+                raise ConfigError("checkpoint", f"{ckpt_path} cannot be read ({type(err).__name__}); delete it to start over") from None
+            if not isinstance(state, dict) or state.get("hash") != chash:
                 raise ConfigError("hydra.run.dir", f"{out} holds a checkpoint of a run with other settings; choose another run directory")
         lines = []
         t_start, kernel_s = time.perf_counter(), 0.0

@@ -18,6 +18,7 @@ there and ends with the same tables (``wall_s`` aside) as an uninterrupted run.
 import hashlib
 import json
 import pickle
+import shutil
 import time
 from pathlib import Path
 from typing import Callable
@@ -196,20 +197,13 @@ def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
             lines.append(f"training wall time {train_s:.1f} s, {100 * (1 - kernel_s / train_s):.1f}% of it outside the population kernel")
         frames = []
         for label, w, col in (("rule_gen0", x0, "rule_gen0"), ("rule_final", xF, "rule_final")):
-            part = out / f"online_{label}.parquet"
-            if part.exists():
-                df = pd.read_parquet(part)
-            else:
-                df = run_test_phase(sim, w, spec, label)
-                write_parquet(df, part)
-            frames.append(df)
-            lines.append(summary_line(df, task.name, label, spec.last, col))
+            frames.append(run_test_phase(sim, w, spec, label, scratch=out / ".partial"))
+            lines.append(summary_line(frames[-1], task.name, label, spec.last, col))
         online = pd.concat(frames, ignore_index=True)
         for c in ("agent", "task"):
             online[c] = online[c].astype("category")
         write_parquet(online, out / "online.parquet")
-        for label in ("rule_gen0", "rule_final"):
-            (out / f"online_{label}.parquet").unlink(missing_ok=True)
+        shutil.rmtree(out / ".partial", ignore_errors=True)
         lines.append(f"wrote {out / 'evolution.parquet'}, {out / 'online.parquet'}, rule_gen0.json, rule_final.json")
         return lines
 

@@ -6,6 +6,7 @@ partial run directory behind.
 """
 
 import math
+import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -99,10 +100,13 @@ class Progress:
         sys.stderr.flush()
 
 
-def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None) -> pd.DataFrame:
+def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,
+                   scratch: Path | None = None) -> pd.DataFrame:
     """Test one rule for ``spec.trials`` trials, in chunks of trials so that progress can be shown.
 
-    Trial ``k`` always draws from stream ``k`` of ``spec.seed``: chunking changes nothing.
+    Trial ``k`` always draws from stream ``k`` of ``spec.seed``: chunking changes nothing. With
+    ``scratch``, each finished chunk is saved there and a rerun starts after the chunks it finds (long
+    cart-pole tests resume too); the caller removes ``scratch`` once the whole table is written.
     """
     import numba
 
@@ -112,8 +116,14 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
     prog = Progress(f"testing {label} on {sim.task.name}: trials", spec.trials, spec.progress)
     for start in range(0, spec.trials, chunk):
         n = min(chunk, spec.trials - start)
+        saved = scratch / f"{label}_trials_{start}_{n}.parquet" if scratch is not None else None
+        if saved is not None and saved.exists():
+            frames.append(pd.read_parquet(saved))
+            continue
         ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)
         frames.append(online_frame(label, sim.task.name, ro.returns[0], ro.steps[0], first_trial=start))
+        if saved is not None:
+            write_parquet(frames[-1], saved)
         prog.update(start + n)
     df = pd.concat(frames, ignore_index=True)
     for col in ("agent", "task"):
@@ -167,8 +177,9 @@ def prepare(cfg: DictConfig) -> Job:
         sim = Simulator(task, rule)
 
         def run(out: Path) -> list[str]:
-            df = run_test_phase(sim, weights, spec, label)
+            df = run_test_phase(sim, weights, spec, label, scratch=out / ".partial")
             write_parquet(df, out / "online.parquet")
+            shutil.rmtree(out / ".partial", ignore_errors=True)
             col = "rule_final" if label == "rule_paper" else None
             return [summary_line(df, task.name, label, spec.last, col), f"wrote {out / 'online.parquet'}"]
 

@@ -8,6 +8,7 @@ and training resumes from its checkpoint, so a rerun continues where the last on
 report (:mod:`plasticrl.report`) reads the tables back from the folders.
 """
 
+import shutil
 import time
 from pathlib import Path
 from typing import Callable
@@ -63,8 +64,9 @@ def prepare_reproduce(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
                 lines += evolve(d) if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
             elif part == "paper":
                 if not (d / "online.parquet").exists():
-                    df = run_test_phase(Simulator(task, rule), paper_weights(cfg, rule), spec, "rule_paper")
+                    df = run_test_phase(Simulator(task, rule), paper_weights(cfg, rule), spec, "rule_paper", scratch=d / ".partial")
                     write_parquet(df, d / "online.parquet")
+                    shutil.rmtree(d / ".partial", ignore_errors=True)
                 df = pd.read_parquet(d / "online.parquet")
                 lines.append(summary_line(df, task.name, "rule_paper", spec.last, "rule_final"))
             elif part in sarsa:
@@ -77,9 +79,10 @@ def prepare_reproduce(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
                 if not (d / "generalisation.parquet").exists():
                     w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)
                     gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress)
-                    df = run_test_phase(Simulator(gen_task, rule), w, gspec, "rule_final")
+                    df = run_test_phase(Simulator(gen_task, rule), w, gspec, "rule_final", scratch=d / ".partial")
                     df["p"] = gen_task.level_of_episode(gen_episodes)[df["episode"].to_numpy()]
                     write_parquet(df, d / "generalisation.parquet")
+                    shutil.rmtree(d / ".partial", ignore_errors=True)
                 lines.append(f"generalisation: {d / 'generalisation.parquet'}")
             elif part == "table1":
                 if not (d / "table1.parquet").exists():

@@ -81,3 +81,30 @@ def test_ray_backend_equals_local():
     finally:
         ray.shutdown()
     np.testing.assert_array_equal(got, LocalBackend(sim)(X, 2, 3, 99))
+
+
+def test_test_phase_resumes_from_saved_chunks(tmp_path, monkeypatch):
+    from plasticrl import experiment
+    from plasticrl.experiment import TestSpec, run_test_phase
+
+    sim = Simulator(make_task("acrobot"))
+    w = np.array(compose_cfg("task=acrobot").task.paper_rule)
+    spec = TestSpec(trials=5, episodes=3, last=3, seed=4, progress=False)
+    whole = run_test_phase(sim, w, spec, "rule_paper", chunk=2)
+    calls = {"n": 0}
+    original = Simulator.run
+
+    def dying(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Simulator, "run", dying)
+    with pytest.raises(KeyboardInterrupt):
+        run_test_phase(sim, w, spec, "rule_paper", chunk=2, scratch=tmp_path)
+    assert len(list(tmp_path.glob("*.parquet"))) == 2
+    calls["n"] = -100
+    resumed = run_test_phase(sim, w, spec, "rule_paper", chunk=2, scratch=tmp_path)
+    assert calls["n"] == -99  # only the missing chunk was simulated
+    pd.testing.assert_frame_equal(whole, resumed)

@@ -130,6 +130,7 @@ def test_tie_break_is_uniform_and_greedy_otherwise():
     ("acrobot", "partial", {}, 2),
     ("ns_mountain_car", "full", {}, 3),  # epsilon = 0.05
     ("ns_mountain_car", "full", {"traces": "replacing"}, 4),
+    ("cart_pole", "full", {"q_init": 1000.0, "epsilon": 0.0}, 3),  # optimistic start, positive rewards
 ])
 def test_kernel_equals_plain_python_reference(name, obs, over, episodes):
     task, s = task_and_settings(name, obs)
@@ -210,3 +211,13 @@ def test_mountain_car_full_state_improves():
     assert R[:, -20:].mean() > -400
     assert R[:, -20:].mean() > R[:, :5].mean() + 300
     assert (S <= task.max_steps).all() and (R[S < task.max_steps] == -(S[S < task.max_steps] - 1)).all()
+
+
+def test_optimistic_start_drives_exploration_on_cart_pole():
+    """With +1 per step and gamma = 1, Q = 0 is pessimistic: greedy SARSA repeats one short episode."""
+    task, s = task_and_settings("cart_pole", "full")
+    greedy = {**s, "epsilon": 0.0}
+    R0, _ = run_sarsa(task, greedy, 1, 40, seed=1)
+    R1, _ = run_sarsa(task, {**greedy, "q_init": 1000.0}, 1, 40, seed=1)
+    assert len(set(R0[0, 5:].tolist())) == 1  # stuck on one trajectory
+    assert R1[0, 20:].mean() > 2 * R0[0, 20:].mean()

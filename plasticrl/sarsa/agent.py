@@ -12,8 +12,10 @@ At an episode's first step ``obs_{t-1} := obs_0`` and ``a_{t-1} := (n-1)/2`` (th
 action range: no throttle/torque for three actions).
 
 Values. ``Q(s, a) = sum_j W[F_j(s, a)]``, one weight per tile, ``memory`` (10^6) weights shared by
-all actions (the action is hashed in). ``W = 0`` at the start of a trial: the optimistic initial value
-``r_max / (1 - gamma) = 0``. Weights carry over across the episodes of a trial; traces are cleared at
+all actions (the action is hashed in). ``W = q_init / nT`` at the start of a trial, i.e. ``Q = q_init``
+(setting ``q_init``, default 0): the paper's optimistic initial value ``r_max / (1 - gamma) = 0`` for the
+tasks whose rewards are <= 0. For cart pole's +1 per step that value is unbounded and 0 is the most
+*pessimistic* start (the greedy policy then barely explores); see ``docs/semantics.md``. Weights carry over across the episodes of a trial; traces are cleared at
 each episode start.
 
 Step size convention: each weight moves by ``(alpha / nT) * delta * e``, i.e. ``alpha`` is the step of
@@ -238,11 +240,11 @@ def load_floats(obs, prev_obs, prev_action, window, window_action, n_intervals, 
 def run_trial(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_actions,
     step, gamma, lam, epsilon, n_tilings, n_intervals, window, window_action, replacing,
-    memory, rndseq, trace_cap, min_trace, n_episodes, seed, returns, steps,
+    memory, rndseq, trace_cap, min_trace, n_episodes, seed, w_init, returns, steps,
 ):
     """One SARSA(lambda) trial; writes ``returns[e]`` and ``steps[e]`` for each episode ``e``."""
     d = obs_idx.shape[0]
-    W = np.zeros(memory)
+    W = np.full(memory, w_init)
     pos = np.full(memory, -1, dtype=np.int32)
     tr_f = np.empty(trace_cap, dtype=np.int64)
     tr_e = np.empty(trace_cap)
@@ -296,20 +298,20 @@ def run_trial(
 def run_sarsa_trials(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_actions,
     step, gamma, lam, epsilon, n_tilings, n_intervals, window, window_action, replacing,
-    memory, rndseq, trace_cap, min_trace, n_trials, n_episodes, seed, returns, steps,
+    memory, rndseq, trace_cap, min_trace, n_trials, n_episodes, seed, w_init, returns, steps,
 ):
     """``n_trials`` independent trials (``prange``); trial ``k`` uses ``stream_seed(seed, 0, k)``."""
     for k in prange(n_trials):
         run_trial(
             family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_actions,
             step, gamma, lam, epsilon, n_tilings, n_intervals, window, window_action, replacing,
-            memory, rndseq, trace_cap, min_trace, n_episodes, stream_seed(seed, 0, k), returns[k], steps[k],
+            memory, rndseq, trace_cap, min_trace, n_episodes, stream_seed(seed, 0, k), w_init, returns[k], steps[k],
         )
 
 
 # --------------------------------------------------------------------------- Python face
 
-_KEYS = ("alpha", "gamma", "lambda_", "epsilon", "tilings", "intervals", "window", "window_action", "traces")
+_KEYS = ("alpha", "gamma", "lambda_", "epsilon", "tilings", "intervals", "window", "window_action", "traces", "q_init")
 _REQUIRED = _KEYS[:7]
 TRACE_KINDS = ("accumulating", "replacing")
 _PREFIX = "agent.settings"
@@ -328,6 +330,7 @@ class SarsaSettings:
     window: int
     window_action: bool = True
     traces: str = "accumulating"  # the paper's; "replacing" (Sutton's demo) for comparison only
+    q_init: float = 0.0  # initial Q(s, a) of every pair; the weights start at q_init / tilings
 
     @property
     def step(self) -> float:
@@ -377,7 +380,8 @@ class SarsaSettings:
         traces = settings.get("traces", "accumulating")
         traces = "accumulating" if traces is None else traces
         require(traces in TRACE_KINDS, f"{_PREFIX}.traces", f"must be one of {list(TRACE_KINDS)}, got {traces!r}")
-        return cls(alpha, gamma, lam, eps, tilings, intervals, window, bool(wa), str(traces))
+        q_init = num("q_init") if settings.get("q_init") is not None else 0.0
+        return cls(alpha, gamma, lam, eps, tilings, intervals, window, bool(wa), str(traces), q_init)
 
 
 def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, seed: int,
@@ -399,6 +403,6 @@ def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, see
         t.family_id, t.levels, t.block, t.max_steps, t.obs_idx, t.obs_center, t.obs_half, t.n_actions,
         s.step, s.gamma, s.lambda_, s.epsilon, s.tilings, s.intervals, s.window, s.window_action,
         s.traces == "replacing", int(memory), RNDSEQ, TRACE_CAP, MIN_TRACE, int(n_trials), int(n_episodes),
-        np.uint64(int(seed) % 2**64), returns, steps,
+        np.uint64(int(seed) % 2**64), s.q_init / s.tilings, returns, steps,
     )
     return returns, steps

@@ -88,7 +88,7 @@ class ReferenceSarsa:
     """SARSA(lambda), one trial's learner; ``begin`` at an episode's start, then ``step`` per transition."""
 
     def __init__(self, n_actions, alpha, gamma, lambda_, epsilon, tilings, intervals, window,
-                 window_action=True, traces="accumulating", memory=10**6, min_trace=0.01, rng=None):
+                 window_action=True, traces="accumulating", memory=10**6, min_trace=0.01, rng=None, q_init=0.0):
         self.n_actions = n_actions
         self.step_size = alpha / tilings
         self.gamma, self.lam, self.epsilon = gamma, lambda_, epsilon
@@ -97,6 +97,7 @@ class ReferenceSarsa:
         self.replacing = traces == "replacing"
         self.memory, self.min_trace = memory, min_trace
         self.rng = rng
+        self.w0 = q_init / tilings  # every weight starts here (stored lazily: absent key = w0)
         self.w = {}
         self.e = {}
 
@@ -115,7 +116,7 @@ class ReferenceSarsa:
     def _q(self, feats):
         s = 0.0
         for f in feats:
-            s += self.w.get(f, 0.0)
+            s += self.w.get(f, self.w0)
         return s
 
     def _policy(self, q):
@@ -159,7 +160,7 @@ class ReferenceSarsa:
             self.F, self.a = F_next, a_next
         s = self.step_size * delta
         for f, v in self.e.items():
-            self.w[f] = self.w.get(f, 0.0) + s * v
+            self.w[f] = self.w.get(f, self.w0) + s * v
         return a_next
 
 
@@ -178,7 +179,7 @@ def reference_run_trial(task, settings, n_episodes, seed, trial=0, memory=10**6,
     s = dict(settings)
     agent = ReferenceSarsa(task.n_actions, s["alpha"], s["gamma"], s["lambda_"], s["epsilon"], s["tilings"],
                            s["intervals"], s["window"], s.get("window_action", True),
-                           s.get("traces", "accumulating"), memory=memory,
+                           s.get("traces", "accumulating"), memory=memory, q_init=float(s.get("q_init") or 0.0),
                            rng=SplitMix64(SplitMix64.stream_seed(seed, 0, trial)))
     state = np.zeros(MAX_STATE)
     returns, steps = [], []

@@ -31,7 +31,7 @@ evolution:                 # Section 3.5: the paper's optimiser settings for thi
   mutation_prob: 0.4
   mutation_scale: 0.4
 sarsa:                     # Appendix A, Table 3 (window_action: the previous action joins the features)
-  full: {alpha: 0.9, gamma: 1.0, lambda_: 0.7, epsilon: 0.01, tilings: 10, intervals: 16, window: 0}
+  full: {alpha: 0.9, gamma: 1.0, lambda_: 0.7, epsilon: 0.01, tilings: 10, intervals: 16, window: 0, q_init: 10000.0}   # q_init: not in Table 3, see docs/semantics.md
   partial: {alpha: 0.3, gamma: 1.0, lambda_: 0.9, epsilon: 0.1, tilings: 12, intervals: 16, window: 1, window_action: true}
 reproduce: [evolve, paper, sarsa_full, sarsa_partial]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
 quick: {evolution_trials: 2, generations: 5, test_trials: 5, max_steps: 1000}   # the reduced budget of `make reproduce-quick`

@@ -216,7 +216,7 @@ def test_mountain_car_full_state_improves():
 def test_optimistic_start_drives_exploration_on_cart_pole():
     """With +1 per step and gamma = 1, Q = 0 is pessimistic: greedy SARSA repeats one short episode."""
     task, s = task_and_settings("cart_pole", "full")
-    greedy = {**s, "epsilon": 0.0}
+    greedy = {**s, "epsilon": 0.0, "q_init": 0.0}
     R0, _ = run_sarsa(task, greedy, 1, 40, seed=1)
     R1, _ = run_sarsa(task, {**greedy, "q_init": 1000.0}, 1, 40, seed=1)
     assert len(set(R0[0, 5:].tolist())) == 1  # stuck on one trajectory

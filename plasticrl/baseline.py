@@ -23,11 +23,11 @@ def sarsa_online(task: Task, settings, spec, memory: int, label: str):
 
 
 def prepare_sarsa(cfg: DictConfig, task: Task, spec) -> Callable[[Path], list[str]]:
-    from .experiment import _int, summary_line
+    from .experiment import config_int, summary_line
     from .sarsa import SarsaSettings
 
     settings = SarsaSettings.from_mapping(OmegaConf.to_container(cfg.agent.settings, resolve=True))
-    memory = _int(cfg, "agent.memory")
+    memory = config_int(cfg, "agent.memory")
     label = SARSA_LABEL[str(cfg.observability)]
 
     def run(out: Path) -> list[str]:

@@ -125,13 +125,13 @@ def _config_hash(cfg: DictConfig) -> str:
 
 def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> Callable[[Path], list[str]]:
     """Validate the training settings and return the job that runs training and testing."""
-    from .experiment import Progress, _int, run_test_phase, summary_line
+    from .experiment import Progress, config_int, run_test_phase, summary_line
 
-    n_evo = _int(cfg, "evolution.trials")
-    n_gen = _int(cfg, "evolution.generations")
-    f_trials = _int(cfg, "task.fitness.trials")
-    f_episodes = _int(cfg, "task.fitness.episodes")
-    f_last = _int(cfg, "task.fitness.last")
+    n_evo = config_int(cfg, "evolution.trials")
+    n_gen = config_int(cfg, "evolution.generations")
+    f_trials = config_int(cfg, "task.fitness.trials")
+    f_episodes = config_int(cfg, "task.fitness.episodes")
+    f_last = config_int(cfg, "task.fitness.last")
     require(f_last <= f_episodes, "task.fitness.last", f"must be <= task.fitness.episodes ({f_episodes}), got {f_last}")
     make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")

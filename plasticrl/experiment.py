@@ -11,7 +11,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -25,7 +25,7 @@ from .simulate import RuleSettings, Simulator
 AGENTS = ("rule", "evolve", "sarsa", "reproduce")
 
 
-def _int(cfg: DictConfig, key: str, low: int = 1) -> int:
+def config_int(cfg: DictConfig, key: str, low: int = 1) -> int:
     v = OmegaConf.select(cfg, key)
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
         raise ConfigError(key, f"must be an integer >= {low}, got {v!r}")
@@ -55,10 +55,10 @@ class TestSpec:
 
 
 def test_spec(cfg: DictConfig) -> TestSpec:
-    trials = _int(cfg, "evaluation.trials")
-    episodes = _int(cfg, "evaluation.episodes")
-    last = _int(cfg, "evaluation.last")
-    seed = _int(cfg, "seed", 0)
+    trials = config_int(cfg, "evaluation.trials")
+    episodes = config_int(cfg, "evaluation.episodes")
+    last = config_int(cfg, "evaluation.last")
+    seed = config_int(cfg, "seed", 0)
     return TestSpec(trials, episodes, min(last, episodes), seed, bool(cfg.evaluation.progress))
 
 
@@ -168,7 +168,7 @@ def prepare(cfg: DictConfig) -> Job:
     agent = cfg.agent.name
     require(agent in AGENTS, "agent", f"must be one of {list(AGENTS)}, got {agent!r}")
     if cfg.threads is not None:
-        _int(cfg, "threads")
+        config_int(cfg, "threads")
     task = build_task(cfg.task, str(cfg.observability))
     if agent == "rule":
         rule = rule_settings(cfg)
@@ -202,7 +202,3 @@ def set_threads(cfg: DictConfig) -> None:
         import numba
 
         numba.set_num_threads(min(int(cfg.threads), numba.config.NUMBA_NUM_THREADS))
-
-
-def config_summary(cfg: DictConfig) -> dict[str, Any]:
-    return OmegaConf.to_container(cfg, resolve=True)

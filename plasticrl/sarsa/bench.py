@@ -13,12 +13,11 @@ import numba
 from omegaconf import OmegaConf
 
 from ..envs import build_task
+from ..report.paper import TABLE2
 from .agent import run_sarsa
 from .config import load_task_config
 from .reference import reference_steps_per_second
 
-PAPER_TABLE2 = {("mountain_car", "full"): -103.6, ("mountain_car", "partial"): -143.2,
-                ("acrobot", "full"): -67.8, ("acrobot", "partial"): -77.3}
 
 
 def _task(name, obs):
@@ -68,7 +67,7 @@ def main(argv=None):
             over = {"traces": job[2]} if len(job) > 2 else {}
             m, sd, dt, n, s = table2(name, obs, **over)
             print(f"{name} {obs} {over or ''}: last-200 mean {m:.1f} (sd over trials {sd:.1f}; paper "
-                  f"{PAPER_TABLE2.get((name, obs), float('nan'))}) [{dt:.0f} s, {n / dt:,.0f} steps/s, "
+                  f"{TABLE2.get(name, {}).get('sarsa_' + obs, float('nan'))}) [{dt:.0f} s, {n / dt:,.0f} steps/s, "
                   f"{numba.get_num_threads()} threads]")
     elif what == "table1":
         from .table1 import DOMAINS, LEVELS, exact_optimum_convergence, level_task, table1

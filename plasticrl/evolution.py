@@ -123,6 +123,14 @@ def _config_hash(cfg: DictConfig) -> str:
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def _save_checkpoint(path: Path, state: dict) -> None:
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            pickle.dump(state, fh)
+
+    atomic_write(path, write)
+
+
 def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> Callable[[Path], list[str]]:
     """Validate the training settings and return the job that runs training and testing."""
     from .experiment import Progress, config_int, run_test_phase, summary_line
@@ -142,7 +150,7 @@ def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
         sim = Simulator(task, rule)
         backend = make_backend(cfg, sim)
         ckpt_path = out / "checkpoint.pkl"
-        state = {"hash": chash, "trial": 0, "opt": None, "calls": 0, "rows": [], "gen0": [], "best": [], "done": False}
+        state = {"hash": chash, "trial": 0, "opt": None, "calls": 0, "rows": [], "gen0": [], "best": []}
         if ckpt_path.exists():
             try:
                 with open(ckpt_path, "rb") as fh:
@@ -174,14 +182,14 @@ def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
                                           worst=float(np.min(f)), best_ever=float(opt.best_f),
                                           evaluations=int(opt.evaluations - e0), wall_s=wall))
                 state["opt"], state["calls"] = opt.state_dict(), fit.calls
-                atomic_write(ckpt_path, lambda tmp: pickle.dump(state, open(tmp, "wb")))
+                _save_checkpoint(ckpt_path, state)
                 done = k * n_gen + opt.generation
                 prog.update(done, f"trial {k + 1}/{n_evo}  best {np.max(f):9.2f}  ever {opt.best_f:9.2f}  "
                                   f"{(opt.evaluations - e0) / max(wall, 1e-9):8.0f} evals/s")
             kernel_s += fit.kernel_s
             state["best"].append((float(opt.best_f), opt.best_x.copy(), k))
             state["trial"], state["opt"], state["calls"] = k + 1, None, 0
-            atomic_write(ckpt_path, lambda tmp: pickle.dump(state, open(tmp, "wb")))
+            _save_checkpoint(ckpt_path, state)
 
         evo = pd.DataFrame(state["rows"])
         evo.insert(0, "task", pd.Categorical([task.name] * len(evo)))

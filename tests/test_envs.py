@@ -51,11 +51,8 @@ def test_mountain_car_paper_differences():
     assert done and r == 0.0
     incl = make_task("mountain_car", "partial", "task.physics.goal_inclusive=1").levels[0]
     for p, expect in ((params, False), (incl, True)):
-        s = np.array([0.5 - 1e-3 - 1e-3 + 0.0025 * math.cos(3 * (0.5 - 2e-3)), 0.0, 0, 0])  # lands ~ near 0.5
-        # put the car exactly on the goal line after one step with zero throttle from rest-free state
-        s = np.array([0.5, 0.0, 0, 0])
-        v = 0.0 - p[1] * math.cos(1.5)  # gravity pull at x = 0.5 (negative), so x stays just below 0.5
-        s[1] = -v  # cancel the pull: x + v == 0.5 exactly
+        # a car on the goal line whose velocity exactly cancels gravity's pull stays on x = 0.5
+        s = np.array([0.5, p[1] * math.cos(1.5), 0, 0])  # v + (-gravity * cos(3x)) == 0 exactly
         r, done = env_step(task.family_id, s, 1, p)
         assert s[0] == 0.5 and done is expect
 

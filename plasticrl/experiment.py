@@ -34,10 +34,8 @@ def config_int(cfg: DictConfig, key: str, low: int = 1) -> int:
 
 def rule_settings(cfg: DictConfig) -> RuleSettings:
     r, p = cfg.rule, cfg.policy
-    window = r.window
-    require(isinstance(window, int) and not isinstance(window, bool) and window >= 1, "rule.window", f"must be an integer >= 1, got {window!r}")
-    return RuleSettings(
-        form=int(r.form), window=int(window), state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
+    return RuleSettings(  # validates every field (ConfigError naming the key)
+        form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
         argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
         reset_policy_state=bool(p.reset_state), init_weight=float(p.init_weight),
     )
@@ -131,15 +129,10 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
     return df
 
 
-def last_mean(df: pd.DataFrame, last: int) -> float:
-    """Mean return per episode per trial over each trial's last ``last`` episodes."""
-    n_ep = int(df["episode"].max()) + 1
-    sel = df[df["episode"] >= n_ep - last]
-    return float(sel.groupby("trial", observed=True)["return"].mean().mean())
-
-
 def summary_line(df: pd.DataFrame, task: str, agent: str, last: int, paper_column: str | None) -> str:
-    ours = last_mean(df, last)
+    from .report.tables import per_trial_means
+
+    ours = float(per_trial_means(df, last)["mean_return"].mean())
     line = f"{agent} on {task}: mean return over the last {last} episodes = {ours:.1f}"
     if paper_column:
         from .report.paper import TABLE2
@@ -152,7 +145,7 @@ def summary_line(df: pd.DataFrame, task: str, agent: str, last: int, paper_colum
 
 @dataclass
 class Job:
-    """A validated job: what :func:`execute` runs."""
+    """A validated job: ``run(run_dir)`` does the work and returns the lines to print."""
 
     agent: str
     task: Task

@@ -15,9 +15,6 @@ import pandas as pd
 from .errors import ConfigError
 from .nets import rule_input_names
 
-ONLINE_COLUMNS = ("agent", "task", "trial", "episode", "return", "steps")
-
-
 def atomic_write(path: Path, write) -> Path:
     """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
     path = Path(path)

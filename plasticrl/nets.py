@@ -28,7 +28,6 @@ from numba import njit
 
 from .rng import randint
 
-FORMS = (1, 2, 3)
 # rule recurrent-state reset: before every synapse, every step (default), every episode, once a trial
 RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}
@@ -106,11 +105,6 @@ def select_action(net, out, argmax_mode, rng):
                 return j
             pick -= 1
     return 0
-
-
-@njit(cache=True, error_model="numpy")
-def squash(x):
-    return 8.0 * x / (1.0 + abs(x))
 
 
 @njit(cache=True, error_model="numpy")

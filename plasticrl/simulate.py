@@ -190,7 +190,7 @@ class RuleSettings:
 
     def __post_init__(self):
         require(self.form in (1, 2, 3), "rule.form", f"must be 1, 2 or 3 (Eq. 1/2/3), got {self.form!r}")
-        require(isinstance(self.window, int) and self.window >= 1, "rule.window", f"must be an integer >= 1, got {self.window!r}")
+        require(isinstance(self.window, int) and not isinstance(self.window, bool) and self.window >= 1, "rule.window", f"must be an integer >= 1, got {self.window!r}")
         require(self.state_reset in RESET_NAMES, "rule.state_reset", f"must be one of {list(RESET_NAMES)}, got {self.state_reset!r}")
         require(self.recurrent_pre in ("input", "current"), "rule.recurrent_pre", f"must be 'input' or 'current', got {self.recurrent_pre!r}")
         require(self.argmax in ("net", "activation"), "policy.argmax", f"must be 'net' or 'activation', got {self.argmax!r}")

@@ -44,10 +44,6 @@ class Task:
     def obs_dim(self) -> int:
         return int(self.obs_idx.shape[0])
 
-    @property
-    def n_params(self) -> int:
-        return int(self.levels.shape[1])
-
     def level_of_episode(self, n_episodes: int) -> np.ndarray:
         """Difficulty p of each of the first ``n_episodes`` episodes."""
         ep = np.arange(n_episodes)

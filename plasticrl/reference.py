@@ -39,7 +39,11 @@ def _acro_deriv(y, a, p):
     d1 = m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * math.cos(t2)) + p["i1"] + p["i2"]
     d2 = m2 * (lc2**2 + l1 * lc2 * math.cos(t2)) + p["i2"]
     phi2 = m2 * lc2 * g * math.cos(t1 + t2 - math.pi / 2)
-    phi1 = -m2 * l1 * lc2 * w2**2 * math.sin(t2) - 2 * m2 * l1 * lc2 * w2 * w1 * math.sin(t2) + (m1 * lc1 + m2 * l1) * g * math.cos(t1 - math.pi / 2) + phi2
+    coriolis = 2 * m2 * l1 * lc2 * w2 * w1 * math.sin(t2)
+    if p["coriolis_sign"] < 0:  # the book's sign
+        phi1 = -m2 * l1 * lc2 * w2**2 * math.sin(t2) - coriolis + (m1 * lc1 + m2 * l1) * g * math.cos(t1 - math.pi / 2) + phi2
+    else:  # RL-Library's Acrobot.java: -(a - b) where the book has -a - b
+        phi1 = -(m2 * l1 * lc2 * w2**2 * math.sin(t2) - coriolis) + (m1 * lc1 + m2 * l1) * g * math.cos(t1 - math.pi / 2) + phi2
     dd2 = (a + d2 / d1 * phi1 - m2 * l1 * lc2 * w1**2 * math.sin(t2) - phi2) / (m2 * lc2**2 + p["i2"] - d2**2 / d1)
     dd1 = -(d2 * dd2 + phi1) / d1
     return np.array([w1, w2, dd1, dd2])
@@ -65,18 +69,27 @@ def acrobot_step(s, a, p):
     torque = p["torque"] * (2 * a / (p["n_actions"] - 1) - 1)
     f = lambda y: _acro_deriv(y, torque, p)  # noqa: E731
     y = np.array(s[:4], dtype=float)
+    n = int(p["substeps"])
     if p["integrator"] == 0:
         y = _rk4(f, y, p["dt"])
-        y[0], y[1] = _wrap(y[0]), _wrap(y[1])
-        y[2] = min(max(y[2], -p["max_vel1"]), p["max_vel1"])
-        y[3] = min(max(y[3], -p["max_vel2"]), p["max_vel2"])
-    else:
-        n = int(p["substeps"])
+    elif p["integrator"] == 1:  # explicit Euler, velocities clipped after each substep
         for _ in range(n):
             y = y + p["dt"] / n * f(y)
-            y[0], y[1] = _wrap(y[0]), _wrap(y[1])
             y[2] = min(max(y[2], -p["max_vel1"]), p["max_vel1"])
             y[3] = min(max(y[3], -p["max_vel2"]), p["max_vel2"])
+    else:  # RL-Library: velocities first, then angles with the new velocities; clipped once at the end
+        for _ in range(n):
+            acc = f(y)[2:]
+            y[2:] = y[2:] + p["dt"] / n * acc
+            y[:2] = y[:2] + p["dt"] / n * y[2:]
+    y[2] = min(max(y[2], -p["max_vel1"]), p["max_vel1"])
+    y[3] = min(max(y[3], -p["max_vel2"]), p["max_vel2"])
+    if p["angle_limits"] == 0:
+        y[0], y[1] = _wrap(y[0]), _wrap(y[1])
+    else:  # a joint past +-pi is put back on the limit and stopped (RL-Library)
+        for i in (1, 0):
+            if abs(y[i]) > math.pi:
+                y[i], y[i + 2] = math.copysign(math.pi, y[i]), 0.0
     s[:4] = y
     return (0.0, True) if -math.cos(y[0]) - math.cos(y[0] + y[1]) > p["l1"] else (-1.0, False)
 

@@ -2,7 +2,8 @@
 
 Parts (``task.reproduce`` lists a task's): ``evolve`` (training + testing of the gen-0 and best rules,
 :mod:`plasticrl.evolution`), ``paper`` (Table 4's rule), ``sarsa_full`` / ``sarsa_partial`` (the
-baseline), ``generalisation`` (Figure 2B: the evolved NS rule on ``task.generalisation``'s schedule) and
+baseline), ``sarsa_full_replacing`` (full-state SARSA with Sutton's replacing traces, the variant whose numbers
+match the paper's; reported beside "SARSA (full)"), ``generalisation`` (Figure 2B: the evolved NS rule on ``task.generalisation``'s schedule) and
 ``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
 and training resumes from its checkpoint, so a rerun continues where the last one stopped. The
 report (:mod:`plasticrl.report`) reads the tables back from the folders.
@@ -21,9 +22,10 @@ from .baseline import sarsa_online
 from .envs import Task, build_task
 from .errors import require
 from .io import load_rule, write_parquet
+from .report.paper import PAPER_COLUMN_FOR_AGENT
 from .simulate import RuleSettings, Simulator
 
-PARTS = ("evolve", "paper", "sarsa_full", "sarsa_partial", "generalisation", "table1")
+PARTS = ("evolve", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
 
 
 def generalisation_task(cfg: DictConfig) -> tuple[Task, int]:
@@ -45,10 +47,13 @@ def prepare_reproduce(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
     require(not bad, "agent.parts", f"unknown part {bad[0] if bad else ''!r}; allowed: {list(PARTS)}")
     evolve = prepare_evolution(cfg, task, rule, spec) if "evolve" in parts else None
     sarsa = {}
-    for part in ("sarsa_full", "sarsa_partial"):
+    for part in ("sarsa_full", "sarsa_partial", "sarsa_full_replacing"):
         if part in parts:
             obs = part.split("_")[1]
-            sarsa[part] = (build_task(cfg.task, obs), SarsaSettings.from_mapping(OmegaConf.to_container(cfg.task.sarsa[obs], resolve=True)))
+            settings = OmegaConf.to_container(cfg.task.sarsa[obs], resolve=True)
+            if part == "sarsa_full_replacing":
+                settings["traces"] = "replacing"
+            sarsa[part] = (build_task(cfg.task, obs), SarsaSettings.from_mapping(settings))
     if "generalisation" in parts:
         require("evolve" in parts, "agent.parts", "'generalisation' tests the evolved rule: list 'evolve' before it")
         gen_task, gen_episodes = generalisation_task(cfg)
@@ -74,7 +79,7 @@ def prepare_reproduce(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
                     t, s = sarsa[part]
                     write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part), d / "online.parquet")
                 df = pd.read_parquet(d / "online.parquet")
-                lines.append(summary_line(df, task.name, part, spec.last, part))
+                lines.append(summary_line(df, task.name, part, spec.last, PAPER_COLUMN_FOR_AGENT.get(part, part)))
             elif part == "generalisation":
                 if not (d / "generalisation.parquet").exists():
                     w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from plasticrl.envs import build_task
+from plasticrl.envs import acrobot as _ac, build_task
 from plasticrl.envs.core import env_reset, env_step, observe
 from plasticrl.errors import ConfigError
 
@@ -117,6 +117,47 @@ def test_acrobot_goal_is_tip_above_first_joint_by_one_link():
     assert done
 
 
+def _acrobot_params(*overrides):
+    return make_task("acrobot", "partial", *overrides).levels[0].copy()
+
+
+def test_acrobot_rl_library_coriolis_sign_is_the_book_with_w1_negated():
+    # RL-Library's phi1 = -(a w2^2 - b w1 w2) + ... ; the book's -a w2^2 - b w1 w2 + ...; w1 enters ddt2 only squared
+    book = _acrobot_params()
+    rl = _acrobot_params("task.physics.coriolis_sign=1")
+    for t1, t2, w1, w2 in [(0.3, 1.1, 2.0, -3.0), (-2.0, 0.4, -1.5, 5.0), (1.0, 0.0, 3.0, 3.0)]:
+        got = _ac._accel(t1, t2, w1, w2, 1.0, rl)
+        want = _ac._accel(t1, t2, -w1, w2, 1.0, book)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert not np.allclose(_ac._accel(0.3, 1.1, 2.0, -3.0, 1.0, rl), _ac._accel(0.3, 1.1, 2.0, -3.0, 1.0, book))
+
+
+def test_acrobot_semi_implicit_moves_the_angles_in_the_first_substep():
+    # from rest, one substep of h: explicit Euler leaves the angles, semi-implicit moves them by h^2 * acc
+    common = ("task.physics.substeps=1",)
+    explicit = _acrobot_params("task.physics.integrator=1", *common)
+    semi = _acrobot_params("task.physics.integrator=2", *common)
+    h = explicit[_ac.DT]
+    acc = np.array(_ac._accel(0.0, 0.0, 0.0, 0.0, 1.0, explicit))
+    s1, s2 = np.zeros(4), np.zeros(4)
+    _ac.step(s1, 2, explicit)
+    _ac.step(s2, 2, semi)
+    np.testing.assert_allclose(s1, [0.0, 0.0, *(h * acc)], atol=1e-15)
+    np.testing.assert_allclose(s2, [*(h * h * acc), *(h * acc)], atol=1e-15)
+
+
+def test_acrobot_angle_limits_stop_a_joint_at_pi():
+    wrap = _acrobot_params("task.physics.integrator=2")
+    stop = _acrobot_params("task.physics.integrator=2", "task.physics.angle_limits=1")
+    start = np.array([math.pi - 0.01, 0.3, 3.0, 0.5])  # the first link swings over the top
+    s_wrap, s_stop = start.copy(), start.copy()
+    _ac.step(s_wrap, 1, wrap)
+    _ac.step(s_stop, 1, stop)
+    assert -math.pi < s_wrap[0] < 0.0 and s_wrap[2] > 0.0  # wrapped round to the other side, still moving
+    assert s_stop[0] == math.pi and s_stop[2] == 0.0  # held at the limit, stopped
+    assert s_stop[1] == s_wrap[1] and s_stop[3] == s_wrap[3]  # the second joint stayed inside its range
+
+
 def test_cart_pole_euler_matches_gymnasium():
     task = make_task("cart_pole", "partial", "task.physics.integrator=1", "task.physics.substeps=1")
     env = gym.make("CartPole-v1").unwrapped
@@ -175,3 +216,19 @@ def test_bad_task_settings(override, key):
     assert str(err.value).startswith(key) and "\n" not in str(err.value)
     with pytest.raises(ConfigError, match="observability"):
         build_task(cfg.task, "half")
+
+
+@pytest.mark.parametrize(
+    "task, override, key",
+    [
+        ("acrobot", "task.physics.integrator=3", "task.physics.integrator"),
+        ("acrobot", "task.physics.coriolis_sign=0", "task.physics.coriolis_sign"),
+        ("acrobot", "task.physics.angle_limits=2", "task.physics.angle_limits"),
+        ("cart_pole", "task.physics.integrator=2", "task.physics.integrator"),
+    ],
+)
+def test_bad_physics_switches(task, override, key):
+    cfg = compose_cfg(f"task={task}", override)
+    with pytest.raises(ConfigError) as err:
+        build_task(cfg.task, "partial")
+    assert str(err.value).startswith(key) and "must be one of" in str(err.value)

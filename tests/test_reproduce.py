@@ -44,6 +44,11 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     _check_report(sweep)
     online = pd.read_parquet(sweep / "acrobot" / "evolve" / "online.parquet")
     assert online["trial"].nunique() == 2 and online["episode"].nunique() == 12
+    # full-state SARSA with replacing traces: its own folder and label, reported beside "SARSA (full)"
+    replacing = pd.read_parquet(sweep / "mountain_car" / "sarsa_full_replacing" / "online.parquet")
+    assert set(replacing["agent"]) == {"sarsa_full_replacing"} and len(replacing) == 2 * 12
+    assert "SARSA (full, replacing traces) ours" in (sweep / "report.md").read_text()
+    assert not (sweep / "cart_pole" / "sarsa_full_replacing").exists()  # not in cart pole's parts
     # rerunning resumes: every part is found done, nothing is recomputed
     again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)
     assert again.returncode == 0 and "evolve: done earlier" in again.stdout

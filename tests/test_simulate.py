@@ -41,6 +41,19 @@ def test_kernel_matches_reference_trial(name, rule, weights, episodes):
     np.testing.assert_allclose(ro.final_weights[0, 1], W_ref, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.parametrize("reading", [
+    ("task.physics.integrator=1", "task.physics.coriolis_sign=1", "task.physics.angle_limits=1"),
+    ("task.physics.integrator=2", "task.physics.coriolis_sign=1", "task.physics.angle_limits=1"),
+    ("task.physics.integrator=2",),
+])
+def test_kernel_matches_reference_trial_under_acrobot_readings(reading):
+    task = make_task("acrobot", "partial", *reading)
+    ro = Simulator(task).run(PAPER["acrobot"], 1, 3, seed=5)
+    r_ref, s_ref, W_ref = reference_trial(task, RuleSettings(), PAPER["acrobot"], 3, seed=5)
+    np.testing.assert_array_equal(ro.steps[0, 0], s_ref)
+    np.testing.assert_allclose(ro.final_weights[0, 0], W_ref, rtol=1e-9, atol=1e-9)
+
+
 def test_ns_episodes_terminate_and_vary_with_the_schedule():
     task = make_task("ns_mountain_car")
     ro = Simulator(task).run(PAPER["ns_mountain_car"], 2, 120, seed=0)

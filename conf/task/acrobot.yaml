@@ -16,9 +16,11 @@ physics:
   max_vel2: 28.274333882308138    # 9 pi
   torque: 1.0
   dt: 0.2
-  integrator: 0            # 0: one RK4 step of 0.2 s (gymnasium Acrobot-v1); 1: Euler substeps (the book: 4 x 0.05 s)
+  integrator: 0            # 0: one RK4 step of 0.2 s (gymnasium Acrobot-v1); 1: explicit Euler substeps (the book: 4 x 0.05 s); 2: RL-Library's semi-implicit Euler substeps
   substeps: 4
   n_actions: 3             # torque {-1, 0, 1}
+  coriolis_sign: -1.0      # -1: the book's equations; +1: RL-Library's sign of the 2 m2 l1 lc2 w1 w2 sin(t2) term
+  angle_limits: 0          # 0: angles wrapped to [-pi, pi]; 1: RL-Library's hard stop at +-pi (velocity set to 0)
 observation:
   center: [0.0, 0.0, 0.0, 0.0]
   half_range: [3.141592653589793, 3.141592653589793, 12.566370614359172, 28.274333882308138]
@@ -35,5 +37,5 @@ evolution:                 # Section 3.5: the paper's optimiser settings for thi
 sarsa:                     # Appendix A, Table 3 (window_action: the previous action joins the features)
   full: {alpha: 0.2, gamma: 1.0, lambda_: 0.9, epsilon: 0.0, tilings: 12, intervals: 16, window: 0}
   partial: {alpha: 0.2, gamma: 1.0, lambda_: 0.9, epsilon: 0.0, tilings: 12, intervals: 16, window: 1, window_action: false}
-reproduce: [evolve, paper, sarsa_full, sarsa_partial]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
+reproduce: [evolve, paper, sarsa_full, sarsa_partial, sarsa_full_replacing]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
 quick: {evolution_trials: 2, generations: 30, test_trials: 5, max_steps: 1000}   # the reduced budget of `make reproduce-quick`

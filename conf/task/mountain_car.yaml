@@ -32,5 +32,5 @@ evolution:                 # Section 3.5: the paper's optimiser settings for thi
 sarsa:                     # Appendix A, Table 3 (window_action: the previous action joins the features)
   full: {alpha: 0.2, gamma: 1.0, lambda_: 0.9, epsilon: 0.0, tilings: 12, intervals: 16, window: 0}
   partial: {alpha: 0.2, gamma: 1.0, lambda_: 0.9, epsilon: 0.0, tilings: 20, intervals: 16, window: 1, window_action: true}
-reproduce: [evolve, paper, sarsa_full, sarsa_partial]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
+reproduce: [evolve, paper, sarsa_full, sarsa_partial, sarsa_full_replacing]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
 quick: {evolution_trials: 2, generations: 30, test_trials: 5, max_steps: 1000}   # the reduced budget of `make reproduce-quick`

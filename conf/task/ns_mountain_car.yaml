@@ -23,7 +23,7 @@ evolution:                 # Section 3.5: the paper's optimiser settings for thi
 sarsa:                     # Appendix A, Table 3 (window_action: the previous action joins the features)
   full: {alpha: 0.1, gamma: 1.0, lambda_: 0.95, epsilon: 0.05, tilings: 20, intervals: 16, window: 0}
   partial: {alpha: 0.15, gamma: 1.0, lambda_: 0.95, epsilon: 0.05, tilings: 20, intervals: 16, window: 1, window_action: true}
-reproduce: [evolve, paper, sarsa_full, sarsa_partial, generalisation]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
+reproduce: [evolve, paper, sarsa_full, sarsa_partial, sarsa_full_replacing, generalisation]        # what `make reproduce` runs for this task (conf/agent/reproduce.yaml)
 quick: {evolution_trials: 2, generations: 10, test_trials: 5, max_steps: 1000}   # the reduced budget of `make reproduce-quick`
 generalisation:            # Figure 2B: 10-episode blocks over five levels, all 20 ordered pairs in 210 episodes
   levels: [0.0, 0.25, 0.0, 0.5, 0.0, 0.75, 0.0, 1.0, 0.25, 0.5, 0.25, 0.75, 0.25, 1.0, 0.5, 0.75, 0.5, 1.0, 0.75, 1.0, 0.0]

@@ -69,6 +69,8 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
     require(not unknown, f"task.physics.{unknown[0] if unknown else ''}", f"unknown constant; allowed: {list(module.PARAM_NAMES)}")
     missing = [k for k in module.PARAM_NAMES if k not in physics]
     require(not missing, f"task.physics.{missing[0] if missing else ''}", "is required")
+    for key, allowed in getattr(module, "CHOICES", {}).items():
+        require(float(physics[key]) in allowed, f"task.physics.{key}", f"must be one of {list(allowed)}, got {physics[key]}")
     base = np.array([float(physics[k]) for k in module.PARAM_NAMES], dtype=np.float64)
     n_actions = int(physics["n_actions"])
     require(n_actions >= 2, "task.physics.n_actions", f"must be an integer >= 2, got {physics['n_actions']}")

@@ -2,11 +2,21 @@
 
 State ``[theta1, theta2, dtheta1, dtheta2]``; torque ``tau * (2a/(n-1) - 1)`` on the second joint
 (``{-1, 0, 1}`` for three actions). Equations of motion as in Sutton & Barto 1998 (and gymnasium's
-``Acrobot-v1`` with ``book_or_nips="book"``). Two integrators, chosen by ``params[INTEGRATOR]``:
+``Acrobot-v1`` with ``book_or_nips="book"``). Three integrators, chosen by ``params[INTEGRATOR]``:
 
 * ``0`` (default): one RK4 step over the decision interval ``dt`` = 0.2 s, then angles wrapped to
   [-pi, pi] and velocities clipped to +-4pi / +-9pi -- exactly gymnasium's ``Acrobot-v1`` step;
-* ``1``: ``substeps`` Euler steps of ``dt / substeps`` (the book: 4 x 0.05 s), clipping after each.
+* ``1``: ``substeps`` explicit Euler steps of ``dt / substeps`` (the book: 4 x 0.05 s), velocities
+  clipped after each;
+* ``2``: RL-Library's ``Acrobot.java`` loop: ``substeps`` semi-implicit Euler steps (velocities first,
+  then the angles with the new velocities), velocities clipped once at the end.
+
+Two more switches reproduce other implementations of the era: ``coriolis_sign`` (-1: the book's
+``phi1 = -m2 l1 lc2 w2^2 sin t2 - 2 m2 l1 lc2 w1 w2 sin t2 + ...``; +1: RL-Library's
+``-(m2 l1 lc2 w2^2 sin t2 - 2 m2 l1 lc2 w1 w2 sin t2)``, a flipped sign on the second term) and
+``angle_limits`` (0: angles wrapped to [-pi, pi]; 1: RL-Library's "hard constraint": a joint that
+passes +-pi is put back on the limit and its velocity set to 0). See ``docs/semantics.md`` for what
+each does to the published rule and to SARSA.
 
 Differences from gymnasium, from the paper: start at rest hanging down (all zeros; gymnasium draws
 U(-0.1, 0.1)^4), 1000-step cap (the trial loop's), observations are the angles and velocities
@@ -33,8 +43,12 @@ PARAM_NAMES = (
     "integrator",
     "substeps",
     "n_actions",
+    "coriolis_sign",
+    "angle_limits",
 )
-M1, M2, L1, LC1, LC2, I1, I2, G, MAXV1, MAXV2, TORQUE, DT, INTEGRATOR, SUBSTEPS, N_ACT = range(len(PARAM_NAMES))
+(M1, M2, L1, LC1, LC2, I1, I2, G, MAXV1, MAXV2, TORQUE, DT, INTEGRATOR, SUBSTEPS, N_ACT, CORIOLIS,
+ ANGLE_LIMITS) = range(len(PARAM_NAMES))
+CHOICES = {"integrator": (0, 1, 2), "coriolis_sign": (-1, 1), "angle_limits": (0, 1)}  # switches among readings
 
 
 @njit(cache=True, error_model="numpy")
@@ -58,7 +72,7 @@ def _accel(t1, t2, dt1, dt2, a, params):
     phi2 = m2 * lc2 * g * np.cos(t1 + t2 - np.pi / 2.0)
     phi1 = (
         -m2 * l1 * lc2 * dt2 * dt2 * np.sin(t2)
-        - 2.0 * m2 * l1 * lc2 * dt2 * dt1 * np.sin(t2)
+        + params[CORIOLIS] * 2.0 * m2 * l1 * lc2 * dt2 * dt1 * np.sin(t2)
         + (m1 * lc1 + m2 * l1) * g * np.cos(t1 - np.pi / 2.0)
         + phi2
     )
@@ -113,8 +127,17 @@ def step(state, action, params):
         t2 = t2 + h / 6.0 * (k1t2 + 2.0 * k2t2 + 2.0 * k3t2 + k4t2)
         w1 = w1 + h / 6.0 * (k1a + 2.0 * k2a + 2.0 * k3a + k4a)
         w2 = w2 + h / 6.0 * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
-        t1 = _wrap(t1)
-        t2 = _wrap(t2)
+        w1 = _clip(w1, params[MAXV1])
+        w2 = _clip(w2, params[MAXV2])
+    elif params[INTEGRATOR] == 2.0:
+        n = int(params[SUBSTEPS])
+        h = params[DT] / n
+        for _ in range(n):
+            acc1, acc2 = _accel(t1, t2, w1, w2, a, params)
+            w1 = w1 + h * acc1
+            w2 = w2 + h * acc2
+            t1 = t1 + h * w1
+            t2 = t2 + h * w2
         w1 = _clip(w1, params[MAXV1])
         w2 = _clip(w2, params[MAXV2])
     else:
@@ -122,10 +145,20 @@ def step(state, action, params):
         h = params[DT] / n
         for _ in range(n):
             acc1, acc2 = _accel(t1, t2, w1, w2, a, params)
-            t1 = _wrap(t1 + h * w1)
-            t2 = _wrap(t2 + h * w2)
+            t1 = t1 + h * w1
+            t2 = t2 + h * w2
             w1 = _clip(w1 + h * acc1, params[MAXV1])
             w2 = _clip(w2 + h * acc2, params[MAXV2])
+    if params[ANGLE_LIMITS] == 0.0:
+        t1 = _wrap(t1)
+        t2 = _wrap(t2)
+    else:  # RL-Library: a joint that passes +-pi stops there
+        if abs(t2) > np.pi:
+            t2 = np.pi if t2 > 0.0 else -np.pi
+            w2 = 0.0
+        if abs(t1) > np.pi:
+            t1 = np.pi if t1 > 0.0 else -np.pi
+            w1 = 0.0
     state[0] = t1
     state[1] = t2
     state[2] = w1

@@ -33,6 +33,7 @@ PARAM_NAMES = (
     "start_theta",
     "n_actions",
 )
+CHOICES = {"integrator": (0, 1)}  # 0: RK4 substeps; 1: Euler substeps
 GRAV, MCART, MPOLE, HALF_LEN, FORCE, DT, INTEGRATOR, SUBSTEPS, X_THR, TH_THR, START_TH, N_ACT = range(len(PARAM_NAMES))
 
 

@@ -40,8 +40,9 @@ AGENT_STYLES: dict[str, dict] = {
     "sarsa_full": {"color": "black", "linestyle": ":", "linewidth": 1.4},
     "sarsa_partial": {"color": "0.55", "linestyle": ":", "linewidth": 1.4},
     "rule_paper": {"color": "tab:red", "linestyle": "--", "linewidth": 1.0},
+    "sarsa_full_replacing": {"color": "tab:blue", "linestyle": ":", "linewidth": 1.0},
 }
-AGENT_ORDER = ("rule_final", "rule_gen0", "sarsa_full", "sarsa_partial", "rule_paper")
+AGENT_ORDER = ("rule_final", "rule_gen0", "sarsa_full", "sarsa_partial", "rule_paper", "sarsa_full_replacing")
 
 
 def figure1_size_px(n_rows: int) -> tuple[int, int]:

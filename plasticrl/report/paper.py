@@ -26,8 +26,9 @@ TASK_LABELS: dict[str, str] = {
 #: Agents of Table 2, in the paper's column order.
 AGENTS: tuple[str, ...] = ("rule_gen0", "rule_final", "sarsa_full", "sarsa_partial")
 
-#: Optional extra agent (a rule run with the paper's settings); compared with "Rule (Gen 100)".
-EXTRA_AGENTS: tuple[str, ...] = ("rule_paper",)
+#: Optional extra agents: Table 4's rule (compared with "Rule (Gen 100)") and full-state SARSA with
+#: the replacing traces of Sutton's code (compared with "SARSA (full)"); see docs/semantics.md.
+EXTRA_AGENTS: tuple[str, ...] = ("rule_paper", "sarsa_full_replacing")
 
 AGENT_LABELS: dict[str, str] = {
     "rule_gen0": "Rule (Gen 0)",
@@ -35,10 +36,11 @@ AGENT_LABELS: dict[str, str] = {
     "sarsa_full": "SARSA (full)",
     "sarsa_partial": "SARSA (partial)",
     "rule_paper": "Rule (Table 4 weights)",
+    "sarsa_full_replacing": "SARSA (full, replacing traces)",
 }
 
 #: Which paper column an agent is compared against (identity unless listed).
-PAPER_COLUMN_FOR_AGENT: dict[str, str] = {"rule_paper": "rule_final"}
+PAPER_COLUMN_FOR_AGENT: dict[str, str] = {"rule_paper": "rule_final", "sarsa_full_replacing": "sarsa_full"}
 
 #: Table 2 of the paper: task -> agent -> average return per episode per trial.
 TABLE2: dict[str, dict[str, float]] = {

@@ -41,5 +41,5 @@ DIR ?= outputs/reproduce/quick
 report: install
 	$(PY) -m plasticrl.report $(DIR)
 
-clean:
-	rm -rf $(VENV) outputs multirun
+clean:  # the environment and the compiled kernels; results in outputs/ are kept
+	rm -rf $(VENV) multirun "$${XDG_CACHE_HOME:-$$HOME/.cache}/plasticrl"

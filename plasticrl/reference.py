@@ -113,7 +113,7 @@ def cart_pole_step(s, a, p):
         y = _rk4(f, y, p["dt"] / n) if p["integrator"] == 0 else y + p["dt"] / n * f(y)
     s[:4] = y
     fail = abs(y[0]) > p["x_threshold"] or abs(y[2]) > p["theta_threshold"]
-    return 1.0, bool(fail)
+    return (p["fail_reward"] if fail else 1.0), bool(fail)
 
 
 def reset_state(task: Task, p) -> np.ndarray:

@@ -175,6 +175,15 @@ def test_cart_pole_euler_matches_gymnasium():
             break
 
 
+def test_cart_pole_failing_step_reward():
+    for fail_reward in (1.0, 0.0, -1.0):
+        task = make_task("cart_pole", "partial", f"task.physics.fail_reward={fail_reward}")
+        s = np.array([0.0, 0.0, 0.2, 2.0])  # falling past 12 degrees within one step
+        assert env_step(task.family_id, s, 1, task.levels[0]) == (fail_reward, True)
+        s = np.zeros(4)
+        assert env_step(task.family_id, s, 1, task.levels[0]) == (1.0, False)
+
+
 def test_cart_pole_rk4_default_close_to_fine_euler():
     task = make_task("cart_pole")
     assert task.levels[0][6] == 0 and task.levels[0][7] == 2  # RK4, 2 x 0.01 s (Gomez et al. 2008)

@@ -17,6 +17,7 @@ physics:
   theta_threshold: 0.20943951023931953   # 12 degrees
   start_theta: 0.06981317007977318       # 4 degrees
   n_actions: 2             # +-10 N
+  fail_reward: 1.0         # reward of the failing step (gymnasium: +1, like every step); 0 or -1 gives the rule a failure signal
 observation:
   center: [0.0, 0.0, 0.0, 0.0]
   half_range: [2.4, 2.0, 0.20943951023931953, 3.0]

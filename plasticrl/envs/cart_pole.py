@@ -32,9 +32,10 @@ PARAM_NAMES = (
     "theta_threshold",
     "start_theta",
     "n_actions",
+    "fail_reward",
 )
 CHOICES = {"integrator": (0, 1)}  # 0: RK4 substeps; 1: Euler substeps
-GRAV, MCART, MPOLE, HALF_LEN, FORCE, DT, INTEGRATOR, SUBSTEPS, X_THR, TH_THR, START_TH, N_ACT = range(len(PARAM_NAMES))
+GRAV, MCART, MPOLE, HALF_LEN, FORCE, DT, INTEGRATOR, SUBSTEPS, X_THR, TH_THR, START_TH, N_ACT, FAIL_R = range(len(PARAM_NAMES))
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,5 +98,5 @@ def step(state, action, params):
     state[2] = th
     state[3] = thd
     if x < -params[X_THR] or x > params[X_THR] or th < -params[TH_THR] or th > params[TH_THR]:
-        return 1.0, True
+        return params[FAIL_R], True
     return 1.0, False

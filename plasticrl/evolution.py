@@ -116,10 +116,18 @@ class Fitness:
         return R[:, :, -self.last:].mean(axis=(1, 2))
 
 
-def _config_hash(cfg: DictConfig) -> str:
-    """What must match for a checkpoint to be resumed (progress display and backend may change)."""
+#: Task keys that do not touch training (the baseline's settings, the test phase, the reproduction's
+#: plan): editing them must not make a long run's checkpoint unresumable.
+NOT_TRAINING_TASK_KEYS = ("sarsa", "test", "reproduce", "quick", "paper_rule", "generalisation")
+
+
+def config_hash(cfg: DictConfig) -> str:
+    """What must match for a checkpoint to be resumed: everything that shapes training (the progress
+    display, the backend, the thread count and the test phase may change)."""
     keys = ("task", "optimizer", "rule", "policy", "evolution", "seed", "observability")
     keep = OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(keys)), resolve=True)
+    for key in NOT_TRAINING_TASK_KEYS:
+        keep["task"].pop(key, None)
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
@@ -144,7 +152,7 @@ def prepare_evolution(cfg: DictConfig, task: Task, rule: RuleSettings, spec) -> 
     make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
     seed = int(cfg.seed)
-    chash = _config_hash(cfg)
+    chash = config_hash(cfg)
 
     def run(out: Path) -> list[str]:
         sim = Simulator(task, rule)

@@ -50,6 +50,25 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt
             assert a == b
 
 
+def test_checkpoint_key_ignores_what_does_not_shape_training():
+    base = evolution.config_hash(compose_cfg("task=ns_mountain_car"))
+    for same in ("task.sarsa.full.alpha=0.3", "task.test.trials=5", "task.reproduce=[evolve]", "threads=1",
+                 "evaluation.progress=false", "task.paper_rule=[0,0,0,0,0,0]"):
+        assert evolution.config_hash(compose_cfg("task=ns_mountain_car", same)) == base, same
+    for other in ("task.fitness.episodes=20", "task.physics.force=0.002", "optimizer.population=40", "seed=1",
+                  "evolution.generations=50", "rule=eq2"):
+        assert evolution.config_hash(compose_cfg("task=ns_mountain_car", other)) != base, other
+
+
+def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
+    out = tmp_path / "run"
+    cfg = compose_cfg("task=mountain_car", *SMALL)
+    prepare(cfg).run(out)
+    (out / "evolution.parquet").unlink()  # as if killed: only the checkpoint remains
+    with pytest.raises(Exception, match="checkpoint"):
+        prepare(compose_cfg("task=mountain_car", *SMALL, "task.fitness.last=2")).run(out)
+
+
 def test_best_ever_is_monotone_and_fitness_follows_section_3_5(tmp_path):
     cfg = compose_cfg("task=mountain_car", *SMALL)
     out = tmp_path / "run"

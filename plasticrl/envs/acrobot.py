@@ -129,26 +129,24 @@ def step(state, action, params):
         w2 = w2 + h / 6.0 * (k1b + 2.0 * k2b + 2.0 * k3b + k4b)
         w1 = _clip(w1, params[MAXV1])
         w2 = _clip(w2, params[MAXV2])
-    elif params[INTEGRATOR] == 2.0:
+    else:  # Euler substeps: 1 explicit, velocities clipped after each; 2 semi-implicit, clipped once at the end
+        semi = params[INTEGRATOR] == 2.0
         n = int(params[SUBSTEPS])
         h = params[DT] / n
         for _ in range(n):
             acc1, acc2 = _accel(t1, t2, w1, w2, a, params)
-            w1 = w1 + h * acc1
-            w2 = w2 + h * acc2
-            t1 = t1 + h * w1
-            t2 = t2 + h * w2
+            if semi:
+                w1 = w1 + h * acc1
+                w2 = w2 + h * acc2
+                t1 = t1 + h * w1
+                t2 = t2 + h * w2
+            else:
+                t1 = t1 + h * w1
+                t2 = t2 + h * w2
+                w1 = _clip(w1 + h * acc1, params[MAXV1])
+                w2 = _clip(w2 + h * acc2, params[MAXV2])
         w1 = _clip(w1, params[MAXV1])
         w2 = _clip(w2, params[MAXV2])
-    else:
-        n = int(params[SUBSTEPS])
-        h = params[DT] / n
-        for _ in range(n):
-            acc1, acc2 = _accel(t1, t2, w1, w2, a, params)
-            t1 = t1 + h * w1
-            t2 = t2 + h * w2
-            w1 = _clip(w1 + h * acc1, params[MAXV1])
-            w2 = _clip(w2 + h * acc2, params[MAXV2])
     if params[ANGLE_LIMITS] == 0.0:
         t1 = _wrap(t1)
         t2 = _wrap(t2)

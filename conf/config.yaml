@@ -16,6 +16,7 @@ policy:                      # Section 2.1, and the readings the paper leaves op
   order: output              # synapse order the rule visits: output-major | input-major
   bias_position: last        # bias synapse last | first within that order
   reset_state: true          # policy's recurrent activations reset to 0 at each episode start
+  output: tanh               # output layer after the argmax: tanh (all keep tanh) | winner (winner's tanh, 0 elsewhere) | onehot
 
 evaluation:                  # the testing phase (Section 3.4)
   trials: ${task.test.trials}

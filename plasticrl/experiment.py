@@ -37,7 +37,7 @@ def rule_settings(cfg: DictConfig) -> RuleSettings:
     return RuleSettings(  # validates every field (ConfigError naming the key)
         form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
         argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
-        reset_policy_state=bool(p.reset_state), init_weight=float(p.init_weight),
+        reset_policy_state=bool(p.reset_state), init_weight=float(p.init_weight), output=str(p.output),
     )
 
 

@@ -21,6 +21,12 @@ asynchronous update). Rule weight layouts (``rule_input_names`` gives the names)
 "pre" of a feed-forward synapse is its input value (observation or 1.0); of a recurrent synapse from
 output ``k`` it is ``o_{t-1}(k)``, the value that crossed the synapse at step ``t`` (``pre_mode=1``
 takes ``o_t(k)`` instead). "post" is the tanh activation ``o_t(j)`` of the synapse's output neuron.
+
+Output layer (``output_mode``, ``policy.output``). By default every output keeps its tanh activation. The
+paper selects the action of "the neuron with the highest activation" without saying what the other neurons
+carry afterwards; ``OUTPUT_WINNER`` reads the layer as winner-take-all (the winner keeps ``tanh(net)``, the
+others 0) and ``OUTPUT_ONEHOT`` as the action's code (1 at the winner, 0 elsewhere). Either replaces ``o_t``
+after the action is chosen: the rule's "post", and what the recurrent synapses carry at ``t + 1``.
 """
 
 import numpy as np
@@ -32,6 +38,11 @@ from .rng import randint
 RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}
 ARGMAX_NET, ARGMAX_ACTIVATION = 0, 1
+# the output layer's activation after the action is chosen (what the rule sees as "post" and what the
+# recurrent synapses carry): tanh of every output (default) | the winner's tanh, 0 elsewhere | 1 at the
+# winner, 0 elsewhere
+OUTPUT_TANH, OUTPUT_WINNER, OUTPUT_ONEHOT = 0, 1, 2
+OUTPUT_NAMES = {"tanh": OUTPUT_TANH, "winner": OUTPUT_WINNER, "onehot": OUTPUT_ONEHOT}
 
 
 def rule_input_names(form: int, window: int = 1) -> list[str]:
@@ -105,6 +116,28 @@ def select_action(net, out, argmax_mode, rng):
                 return j
             pick -= 1
     return 0
+
+
+@njit(cache=True, error_model="numpy")
+def output_activation(out, action, output_mode):
+    """Overwrite ``out`` (the tanh activations) with the output layer's activation after choosing ``action``."""
+    if output_mode == OUTPUT_TANH:
+        return
+    for j in range(out.shape[0]):
+        if j != action:
+            out[j] = 0.0
+        elif output_mode == OUTPUT_ONEHOT:
+            out[j] = 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def first_argmax(v):
+    """Index of the first largest value (no tie-break draw: used for the look-ahead activations of Eq. 1/2)."""
+    best = 0
+    for j in range(1, v.shape[0]):
+        if v[j] > v[best]:
+            best = j
+    return best
 
 
 @njit(cache=True, error_model="numpy")

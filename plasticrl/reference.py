@@ -116,6 +116,15 @@ def cart_pole_step(s, a, p):
     return (p["fail_reward"] if fail else 1.0), bool(fail)
 
 
+def _output_layer(out, a: int, mode: str) -> np.ndarray:
+    """The output layer's activation once action ``a`` is chosen (``policy.output``)."""
+    if mode == "tanh":
+        return out
+    code = np.zeros_like(out)
+    code[a] = out[a] if mode == "winner" else 1.0
+    return code
+
+
 def reset_state(task: Task, p) -> np.ndarray:
     if task.family == "mountain_car":
         return np.array([p["start_position"], p["start_velocity"], 0.0, 0.0])
@@ -162,6 +171,7 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
             v = net if rule.argmax == "net" else out
             ties = np.flatnonzero(v == v.max())
             a = int(ties[0]) if len(ties) == 1 else int(ties[_randint_kernel(rng, len(ties))])
+            out = _output_layer(out, a, rule.output)
             r, done = step(s, a, p)
             total += r
             t += 1
@@ -173,6 +183,7 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
             if rule.form != 3:
                 net_n = W @ un
                 out_n = np.tanh(net_n)
+                out_n = _output_layer(out_n, int(np.argmax(net_n if rule.argmax == "net" else out_n)), rule.output)
                 pre_n = un.copy()
                 if rule.recurrent_pre == "current":
                     pre_n[d + 1:] = out_n

@@ -23,10 +23,13 @@ from .errors import require
 from .nets import (
     ARGMAX_ACTIVATION,
     ARGMAX_NET,
+    OUTPUT_NAMES,
     RESET_EPISODE,
     RESET_NAMES,
     RESET_STEP,
     RESET_SYNAPSE,
+    first_argmax,
+    output_activation,
     policy_forward,
     rule_size,
     select_action,
@@ -41,7 +44,7 @@ from .rng import stream_seed
 @njit(cache=True, error_model="numpy")
 def run_trial(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
-    w, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,
+    w, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state, output_mode,
     reward_scale, init_weight, n_episodes, seed, returns, steps, final,
 ):
     """One RL trial; writes ``returns[e]``, ``steps[e]`` per episode and the final policy weights ``final``."""
@@ -91,6 +94,7 @@ def run_trial(
         while True:
             policy_forward(W, u, net, out)
             a = select_action(net, out, argmax_mode, rng)
+            output_activation(out, a, output_mode)
             r, done = env_step(family, state, a, params)
             total += r
             t += 1
@@ -110,6 +114,7 @@ def run_trial(
                 y = sweep_eq3(Wf, rows, cols, pre, out, rs, w, y, reset_each)
             else:
                 policy_forward(W, un, net_n, out_n)
+                output_activation(out_n, first_argmax(net_n if argmax_mode == ARGMAX_NET else out_n), output_mode)
                 for k in range(n_in):
                     pre_n[k] = un[k]
                 if pre_mode == 1:
@@ -145,7 +150,7 @@ def run_trial(
 @njit(parallel=True, cache=True, error_model="numpy")
 def run_population(
     family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
-    W_rules, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,
+    W_rules, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state, output_mode,
     reward_scale, init_weight, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps, final,
 ):
     """Trials ``first_trial .. first_trial + n_trials - 1`` of each rule ``W_rules[i]``.
@@ -161,7 +166,7 @@ def run_population(
         k = job % n_trials
         run_trial(
             family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
-            W_rules[i], form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state,
+            W_rules[i], form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state, output_mode,
             reward_scale, init_weight, n_episodes, stream_seed(seed, first_rule + i, first_trial + k), returns[i, k], steps[i, k], final[i, k],
         )
 
@@ -186,6 +191,7 @@ class RuleSettings:
     order_major: str = "output"  # output | input
     bias_position: str = "last"  # last | first
     reset_policy_state: bool = True  # o_{t-1} := 0 at each episode start
+    output: str = "tanh"  # tanh | winner | onehot: the output layer's activation after the action is chosen
     init_weight: float = 1.0
 
     def __post_init__(self):
@@ -196,6 +202,7 @@ class RuleSettings:
         require(self.argmax in ("net", "activation"), "policy.argmax", f"must be 'net' or 'activation', got {self.argmax!r}")
         require(self.order_major in ("output", "input"), "policy.order", f"must be 'output' or 'input', got {self.order_major!r}")
         require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
+        require(self.output in OUTPUT_NAMES, "policy.output", f"must be one of {list(OUTPUT_NAMES)}, got {self.output!r}")
 
     @property
     def n_weights(self) -> int:
@@ -237,7 +244,7 @@ class Simulator:
             W, r.form, r.window, self.rows, self.cols,
             ARGMAX_NET if r.argmax == "net" else ARGMAX_ACTIVATION,
             1 if r.recurrent_pre == "current" else 0,
-            RESET_NAMES[r.state_reset], bool(r.reset_policy_state),
+            RESET_NAMES[r.state_reset], bool(r.reset_policy_state), OUTPUT_NAMES[r.output],
             t.reward_scale, r.init_weight, int(first_rule), int(first_trial), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64), returns, steps, final,
         )
         n_in = t.obs_dim + 1 + t.n_actions

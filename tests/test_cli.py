@@ -73,6 +73,7 @@ BAD = [
     (["optimizer.mutation_scale=-1"], "optimizer.mutation_scale"),
     (["observability=half"], "observability: must be one of"),
     (["evaluation.trails=3"], "evaluation.trails"),
+    (["agent=rule", "agent.weights=paper", "policy.output=softmax"], "policy.output: must be one of ['tanh', 'winner', 'onehot']"),
 ]
 
 

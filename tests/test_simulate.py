@@ -22,6 +22,9 @@ CASES = [
     ("cart_pole", RuleSettings(), "paper", 3),
     ("cart_pole", RuleSettings(argmax="activation", bias_position="first", state_reset="synapse"), "random", 3),
     ("mountain_car_vp", RuleSettings(state_reset="episode"), "acrobot", 2),
+    ("cart_pole", RuleSettings(output="onehot"), "random", 3),
+    ("acrobot", RuleSettings(output="winner", recurrent_pre="current"), "paper", 2),
+    ("mountain_car", RuleSettings(form=2, output="winner"), "random", 2),
 ]
 
 
@@ -101,6 +104,25 @@ def test_weights_carry_over_across_episodes_and_restart_per_trial():
     b = sim.run(w, 1, 1, seed=0)
     assert not np.allclose(a.final_weights, b.final_weights)  # 3 episodes of learning vs 1
     assert a.returns[0, 0, 0] == b.returns[0, 0, 0]  # a trial always restarts from weights 1.0
+
+
+def test_output_layer_readings_closed_form():
+    """policy.output: what the rule sees as "post" after the argmax, checked on one hand-computed step."""
+    from plasticrl.nets import OUTPUT_NAMES, output_activation
+
+    for mode, expected in (("tanh", [0.2, -0.5, 0.7]), ("winner", [0.0, 0.0, 0.7]), ("onehot", [0.0, 0.0, 1.0])):
+        out = np.array([0.2, -0.5, 0.7])
+        output_activation(out, 2, OUTPUT_NAMES[mode])
+        np.testing.assert_array_equal(out, expected)
+    # one step of mountain car from rest with every weight 1.0: a three-way tie, so the first action is
+    # the trial's draw; with a rule that only adds "post" (Eq. 3: w_post = 1, the rest 0, y = 8x/(1+|x|)),
+    # the chosen output's synapses grow by 8/(1+1) = 4 under onehot and every other synapse is unchanged.
+    w = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    task_one = make_task("mountain_car", "partial", "task.max_steps=1")
+    ro = Simulator(task_one, RuleSettings(output="onehot")).run(w, 1, 1, seed=3)
+    W = ro.final_weights[0, 0]
+    grown = np.flatnonzero(np.all(W == 5.0, axis=1))
+    assert grown.shape == (1,) and np.all(np.delete(W, grown[0], axis=0) == 1.0)
 
 
 def test_wrong_rule_size_is_rejected():

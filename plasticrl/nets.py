@@ -26,7 +26,9 @@ Output layer (``output_mode``, ``policy.output``). By default every output keeps
 paper selects the action of "the neuron with the highest activation" without saying what the other neurons
 carry afterwards; ``OUTPUT_WINNER`` reads the layer as winner-take-all (the winner keeps ``tanh(net)``, the
 others 0) and ``OUTPUT_ONEHOT`` as the action's code (1 at the winner, 0 elsewhere). Either replaces ``o_t``
-after the action is chosen: the rule's "post", and what the recurrent synapses carry at ``t + 1``.
+after the action is chosen: the rule's "post", and what the recurrent synapses carry at ``t + 1``. The
+look-ahead activations of Eq. 1/2 (no action is taken from them) name the first largest output the
+winner, without a draw, so the trial's random stream is the same for every rule form.
 """
 
 import numpy as np

@@ -26,7 +26,7 @@ test-slow: install
 	$(PY) -m pytest -q -m slow
 
 bench: install
-	$(PY) benchmarks/bench.py
+	$(PY) benchmarks/run.py
 
 # The paper's tables and figures, with our numbers beside the paper's: outputs/reproduce/<budget>/report.md.
 # Rerunning either continues where it stopped.

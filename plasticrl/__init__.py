@@ -1,40 +1,41 @@
-"""plasticrl: evolved nonlinear local reinforcement-learning rules, reproduced in numba."""
+"""plasticrl: evolved nonlinear local reinforcement-learning rules, reproduced in numba.
 
-import hashlib
-import os
-from pathlib import Path
+The Python API (the CLI uses the same functions)::
+
+    import plasticrl
+    task = plasticrl.make_task("acrobot")                      # a Task (arrays for the kernels)
+    run = plasticrl.evolve("acrobot", trials=1, generations=5)  # evolution table, rules, test table
+    df = plasticrl.test_rule(run.rules["rule_final"], "acrobot", trials=5, episodes=100)
+
+Importing the package also registers the gymnasium environments (``plasticrl/Acrobot-v0`` ...) when
+gymnasium is installed (:mod:`plasticrl.gym_envs`).
+"""
+
+from . import kernel_cache as _kernel_cache
+from .kernel_cache import kernel_cache_dir
 
 __version__ = "0.1.0"
+__all__ = ["evolve", "kernel_cache_dir", "make_task", "test_rule", "__version__"]
+
+_kernel_cache.install()
+
+_API = ("evolve", "make_task", "test_rule", "compose_job")
 
 
-def kernel_cache_dir(package_dir: Path | None = None) -> Path:
-    """Where numba caches the compiled kernels: one folder per version of the package's source.
+def __getattr__(name):  # the API on first use: `import plasticrl` stays light
+    if name in _API:
+        from . import api
 
-    numba invalidates a cached kernel only when *its own* file changes, but our kernels inline functions
-    from other modules (the population kernel compiles in every task's ``step``). After an edit or a
-    ``git pull`` that touches only ``envs/acrobot.py``, the in-tree cache would silently serve the old
-    dynamics. Keying the folder on a hash of every source file of the package rules that out.
-    """
-    root = Path(__file__).resolve().parent if package_dir is None else Path(package_dir)
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(path.read_bytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "plasticrl" / "numba"
-    return base / digest.hexdigest()[:16]
+        return getattr(api, name)
+    raise AttributeError(f"module 'plasticrl' has no attribute {name!r}")
 
 
-def _configure_numba_cache() -> None:
-    if os.environ.get("NUMBA_CACHE_DIR"):  # the user's own choice wins
-        return
-    import numba
-
+def _register_gym() -> None:
     try:
-        path = kernel_cache_dir()
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError:  # no writable cache home: numba falls back to its in-tree cache
+        from .gym_envs import register_envs
+    except ImportError:  # the module is optional
         return
-    numba.config.CACHE_DIR = str(path)
+    register_envs()
 
 
-_configure_numba_cache()
+_register_gym()

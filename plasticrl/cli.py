@@ -8,7 +8,11 @@ Examples::
     plasticrl -m task=mountain_car,acrobot seed=0,1            # a sweep (hydra/launcher=joblib for parallel)
 
 Bad settings are reported on one line (``plasticrl: error: <key>: <what is allowed>``) with exit
-status 2, before anything is written.
+status 2, before anything is written; under ``-m`` every job of the sweep is validated before the first
+is launched, and the sweep ends with a summary that lists the jobs that failed while running.
+
+Own configs: ``plasticrl --config-dir my_conf task=my_task`` adds the config groups in ``my_conf/``
+(``my_conf/task/my_task.yaml``, ``my_conf/optimizer/...``) to the package's own.
 """
 
 import sys
@@ -16,15 +20,11 @@ from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
 
+from .config import CONF_DIR, GROUPS, compose, options
 from .errors import ConfigError
-
-CONF_DIR = str((Path(__file__).resolve().parent.parent / "conf"))
-GROUPS = ("task", "agent", "optimizer", "rule", "experiment")
-
-if not OmegaConf.has_resolver("dirname"):
-    OmegaConf.register_new_resolver("dirname", lambda s: s.replace("/", "_") if s else "default")
 
 
 def fail(message: str) -> "NoReturn":  # noqa: F821
@@ -32,64 +32,152 @@ def fail(message: str) -> "NoReturn":  # noqa: F821
     sys.exit(2)
 
 
-def _options(group: str) -> list[str]:
-    return sorted(p.stem for p in (Path(CONF_DIR) / group).glob("*.yaml"))
+_VALUE_FLAGS = ("--config-dir", "-cd", "--config-path", "-cp", "--config-name", "-cn", "--experimental-rerun")
+_INFO_FLAGS = ("--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i", "--shell-completion", "-sc")
+
+
+def split_argv(argv: list[str]) -> tuple[list[str], str | None, bool, bool]:
+    """``(overrides, config_dir, multirun, info_only)`` of a command line."""
+    overrides, config_dir, multirun, info = [], None, False, False
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        flag, eq, val = a.partition("=")
+        if flag in _VALUE_FLAGS:
+            if not eq:
+                i += 1
+                val = argv[i] if i < len(argv) else ""
+            if flag in ("--config-dir", "-cd"):
+                config_dir = val
+        elif a in ("-m", "--multirun"):
+            multirun = True
+        elif a in _INFO_FLAGS:
+            info = True
+            if a in ("--cfg", "-c", "--info", "-i", "--shell-completion", "-sc") and i + 1 < len(argv) and "=" not in argv[i + 1]:
+                i += 1  # their optional value (job | hydra | all ...)
+        elif not a.startswith("-"):
+            overrides.append(a)
+        i += 1
+    return overrides, config_dir, multirun, info
+
+
+def sweep_jobs(overrides: list[str], config_dir: str | None, limit: int = 10_000) -> list[list[str]]:
+    """Every job's overrides of a ``-m`` sweep: the command line's sweeps and the config's
+    ``hydra.sweeper.params`` (an experiment's), expanded as Hydra's basic sweeper does."""
+    import itertools
+
+    from hydra import compose as hydra_compose, initialize_config_dir
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    plain = [o for o in overrides if not o.startswith(("hydra.", "hydra/"))]
+    parsed = OverridesParser.create().parse_overrides(plain)
+    axes = {}
+    for o in parsed:
+        key = o.get_key_element()
+        axes[key] = [f"{key}={v}" for v in o.sweep_string_iterator()] if o.is_sweep_override() else [o.input_line]
+    base = [values[0] for values in axes.values()]  # one job's config: it holds the sweeper's params
+    search = [f"hydra.searchpath=[file://{Path(config_dir).resolve()}]"] if config_dir else []
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        cfg = hydra_compose("config", overrides=base + search, return_hydra_config=True)
+    for key, values in (cfg.hydra.sweeper.get("params") or {}).items():
+        if key not in axes:  # the command line wins over the config's sweep
+            parsed_cfg = OverridesParser.create().parse_overrides([f"{key}={values}"])[0]
+            axes[key] = [f"{key}={v}" for v in parsed_cfg.sweep_string_iterator()] if parsed_cfg.is_sweep_override() else [parsed_cfg.input_line]
+    jobs = [list(c) for c in itertools.islice(itertools.product(*axes.values()), limit)]
+    return jobs
 
 
 def precheck(argv: list[str]) -> None:
     """Check the command line before Hydra creates any directory.
 
-    Group choices must name a file in ``conf/<group>/``; without ``-m`` the whole config is composed and
-    validated (the job is prepared but not run), so every bad setting fails here, on one line.
+    Group choices must name a config of that group; then the whole config of every job is composed
+    and validated (prepared, not run): the one job, or every job of a ``-m`` sweep before any is
+    launched. So every bad setting fails here, on one line, and nothing is written.
     """
-    multirun = any(a in ("-m", "--multirun") for a in argv)
-    overrides = [a for a in argv if not a.startswith("-")]
+    overrides, config_dir, multirun, info = split_argv(argv)
     for o in overrides:
         key, _, value = o.partition("=")
         key = key.lstrip("+~")
         if key in GROUPS:
-            allowed = _options(key)
+            allowed = options(key, config_dir)
             for v in value.split(","):
                 if v and v not in allowed:
                     fail(f"{key}: unknown choice {v!r}; allowed: {', '.join(allowed)}")
-    if multirun or any(a in ("--help", "-h", "--hydra-help", "--cfg", "-c", "--info", "-i") for a in argv):
+    if info:
         return
-    from hydra import compose, initialize_config_dir
-
     from .experiment import prepare
 
     try:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-            cfg = compose("config", overrides=[o for o in overrides if not o.startswith(("hydra.", "hydra/"))])
+        jobs = sweep_jobs(overrides, config_dir) if multirun else [[o for o in overrides if not o.startswith(("hydra.", "hydra/"))]]
     except Exception as err:  # Hydra's override and composition errors are multi-line
         fail(str(err).strip().splitlines()[0])
-    try:
-        prepare(cfg)
-    except ConfigError as err:
-        fail(str(err))
+    for job in jobs:
+        try:
+            cfg = compose(job, config_dir)
+        except Exception as err:
+            fail((f"sweep job {' '.join(job)}: " if multirun else "") + str(err).strip().splitlines()[0])
+        try:
+            prepare(cfg)
+        except ConfigError as err:
+            fail((f"sweep job {' '.join(job)}: " if multirun else "") + str(err))
+
+
+FAILED = "FAILED.txt"  # a sweep job that failed while running leaves its one-line error here
+
+
+def _log(lines: list[str]) -> None:
+    """Print ``lines`` and append them to the run directory's log file (Hydra's file handler)."""
+    import logging
+
+    for line in lines:
+        print(line)
+    handlers = [h for h in logging.getLogger().handlers if isinstance(h, logging.FileHandler)]
+    for line in lines:
+        record = logging.LogRecord("plasticrl", logging.INFO, __file__, 0, line, None, None)
+        for h in handlers:
+            h.handle(record)
 
 
 @hydra.main(config_path=CONF_DIR, config_name="config", version_base=None)
 def _app(cfg: DictConfig) -> None:
-    from .experiment import prepare, set_threads
+    from hydra.types import RunMode
 
+    from .api import run_config
+
+    hc = HydraConfig.get()
+    out = Path(hc.runtime.output_dir)
+    (out / FAILED).unlink(missing_ok=True)
     try:
-        job = prepare(cfg)
-    except ConfigError as err:
-        fail(str(err))
-    set_threads(cfg)
-    out = Path(HydraConfig.get().runtime.output_dir)
-    try:
-        lines = job.run(out)
-    except ConfigError as err:  # found only while running, e.g. a checkpoint of other settings
-        fail(str(err))
-    for line in lines:
-        print(line)
+        result = run_config(cfg, out)  # validates everything before writing anything
+    except ConfigError as err:  # a bad setting, or one found while running (a checkpoint of other settings)
+        if hc.mode != RunMode.MULTIRUN:
+            fail(str(err))
+        (out / FAILED).write_text(str(err) + "\n")  # the sweep goes on; SweepSummary lists it
+        print(f"plasticrl: error: {err}", file=sys.stderr)
+        return
+    _log(result.lines)
+
+
+class SweepSummary(Callback):
+    """``on_multirun_end``: how many jobs the sweep ran and which failed (their one-line errors)."""
+
+    failed = 0
+
+    def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        root = Path(config.hydra.sweep.dir)
+        bad = sorted(root.rglob(FAILED))
+        n = sum(1 for _ in root.rglob(".hydra/overrides.yaml"))
+        print(f"sweep: {n} job(s) in {root}, {len(bad)} failed")
+        for path in bad:
+            print(f"  failed: {path.parent.relative_to(root)}: {path.read_text().strip()}")
+        SweepSummary.failed = len(bad)
 
 
 def main() -> None:
     precheck(sys.argv[1:])
     _app()
+    if SweepSummary.failed:
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
-"""Files: atomic writes, the online table's schema, and saved rules.
+"""Files: atomic writes, the online table's schema, saved rules, and checkpoints.
 
 Every file is written to a temporary name in its final directory and renamed into place, so a killed
-run never leaves a half-written table, checkpoint or rule behind.
+run never leaves a half-written table, checkpoint or rule behind. Nothing read back can run code:
+rules are JSON, checkpoints an ``.npz`` of plain numeric arrays (never ``allow_pickle``) whose JSON
+part names the arrays.
 """
 
 import json
@@ -13,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import ConfigError
-from .nets import rule_input_names
+from .rule import rule_input_names
 
 def atomic_write(path: Path, write) -> Path:
     """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
@@ -80,3 +82,65 @@ def load_rule(path: str, form: int, window: int, key: str = "agent.weights") -> 
     if not np.all(np.isfinite(weights)):
         raise ConfigError(key, f"{str(p)!r} holds non-finite weights")
     return weights
+
+
+CHECKPOINT_SCHEMA = 1
+_JSON_KEY = "__json__"
+
+
+def _split_arrays(obj, arrays: dict):
+    """``obj`` with every numpy array replaced by ``{"__ndarray__": name}`` (the array goes into ``arrays``)."""
+    if isinstance(obj, np.ndarray):
+        if obj.dtype == object:
+            raise TypeError("object arrays are not saved in checkpoints")
+        name = f"a{len(arrays)}"
+        arrays[name] = obj
+        return {"__ndarray__": name}
+    if isinstance(obj, dict):
+        return {str(k): _split_arrays(v, arrays) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_split_arrays(v, arrays) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def _join_arrays(obj, arrays):
+    if isinstance(obj, dict):
+        if set(obj) == {"__ndarray__"}:
+            return np.array(arrays[obj["__ndarray__"]])
+        return {k: _join_arrays(v, arrays) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_join_arrays(v, arrays) for v in obj]
+    return obj
+
+
+def save_checkpoint(path: Path, state: dict, kind: str) -> Path:
+    """Write ``state`` (nested dicts, lists, numbers, strings, numeric arrays) as one ``.npz``, atomically."""
+    arrays: dict = {}
+    body = json.dumps({"schema": CHECKPOINT_SCHEMA, "kind": kind, "state": _split_arrays(state, arrays)})
+    arrays[_JSON_KEY] = np.frombuffer(body.encode(), dtype=np.uint8)
+
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    return atomic_write(path, write)
+
+
+def load_checkpoint(path: Path, kind: str, key: str = "checkpoint") -> dict:
+    """Read a checkpoint written by :func:`save_checkpoint`; anything else is a :class:`ConfigError`.
+
+    Only numeric arrays and JSON are read (``allow_pickle=False``): a crafted file cannot run code.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {name: z[name] for name in z.files}
+        head = json.loads(arrays.pop(_JSON_KEY).tobytes().decode())
+        ok = isinstance(head, dict) and head.get("schema") == CHECKPOINT_SCHEMA and head.get("kind") == kind
+    except Exception as err:  # not an npz, object arrays, no JSON part, bad JSON: all refused alike
+        raise ConfigError(key, f"{path} is not a plasticrl checkpoint ({type(err).__name__}); delete it to start over") from None
+    if not ok:
+        raise ConfigError(key, f"{path} is not a {kind} checkpoint of schema {CHECKPOINT_SCHEMA}; delete it to start over")
+    return _join_arrays(head["state"], arrays)

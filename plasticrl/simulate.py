@@ -9,9 +9,15 @@ Step ``t`` of an episode: observe ``s_t``; ``net, o_t = policy(W, [obs_t, 1, o_{
 ``a_t = argmax``; the environment returns ``r_{t+1}, s_{t+1}``; for Eq. 1/2 the policy is run once more
 on ``[obs_{t+1}, 1, o_t]`` with the unmodified weights; then the rule sweeps all synapses with
 ``r_{t+1} / reward_scale``. The episode ends at a terminal state or after ``max_steps`` steps.
+
+Kernels take two flat read-only tuples, :class:`~plasticrl.envs.core.TaskParams` and
+:class:`RuleParams`, and write plain output arrays. The switches that are fixed for a whole run (task
+family, rule form, argmax, pre-synaptic reading, state reset, output layer: :class:`KernelSpec`) are
+compile-time constants: :func:`population_kernel` builds (and numba caches) one kernel per combination,
+so no step tests them.
 """
 
-from dataclasses import dataclass
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -20,38 +26,65 @@ from numba import njit, prange
 from .envs import Task
 from .envs.core import MAX_STATE, env_reset, env_step, observe
 from .errors import require
-from .nets import (
-    ARGMAX_ACTIVATION,
-    ARGMAX_NET,
-    OUTPUT_NAMES,
+from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, argmax_tiebreak, output_activation, policy_forward, synapse_order
+from .rng import stream_seed
+from .rule import (
+    PRE_NAMES,
     RESET_EPISODE,
     RESET_NAMES,
     RESET_STEP,
     RESET_SYNAPSE,
-    first_argmax,
-    output_activation,
-    policy_forward,
-    rule_size,
-    select_action,
+    RuleSettings,
+    lookahead,
+    presynaptic,
+    push_history,
     sweep_eq1,
     sweep_eq2,
     sweep_eq3,
-    synapse_order,
 )
-from .rng import stream_seed
+
+__all__ = ["KernelSpec", "RuleParams", "Rollout", "RuleSettings", "Simulator", "population_kernel"]
 
 
-@njit(cache=True, error_model="numpy")
-def run_trial(
-    family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
-    w, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state, output_mode,
-    reward_scale, init_weight, n_episodes, seed, returns, steps, final,
-):
-    """One RL trial; writes ``returns[e]``, ``steps[e]`` per episode and the final policy weights ``final``."""
+class RuleParams(NamedTuple):
+    """What a trial kernel reads of the rule settings (besides the compile-time :class:`KernelSpec`)."""
+
+    rows: np.ndarray  # int64 [S]: output neuron of the s-th synapse in the rule's order
+    cols: np.ndarray  # int64 [S]: input column of the s-th synapse
+    window: int  # Eq. 1's history length (1 for the other forms)
+    init_weight: float
+    reset_policy_state: bool  # o_{t-1} := 0 at each episode start
+
+
+class KernelSpec(NamedTuple):
+    """The switches fixed for a run; each combination is its own compiled kernel."""
+
+    family: int
+    form: int
+    argmax: int
+    pre_mode: int
+    rule_reset: int
+    output: int
+
+    @classmethod
+    def of(cls, task: Task, rule: RuleSettings) -> "KernelSpec":
+        return cls(int(task.family_id), int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
+                   RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output])
+
+
+@njit(inline="always", error_model="numpy")
+def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, seed, returns, steps, final):
+    """One RL trial; writes ``returns[e]``, ``steps[e]`` per episode and the final policy weights ``final``.
+
+    Inlined into each specialised population kernel, where the upper-case switches are constants.
+    """
+    n_out = task.n_actions
+    obs_idx, obs_center, obs_half = task.obs_idx, task.obs_center, task.obs_half
+    rows, cols = rule.rows, rule.cols
     d = obs_idx.shape[0]
     n_in = d + 1 + n_out
     n_syn = rows.shape[0]
-    W = np.full((n_out, n_in), init_weight)
+    W = np.full((n_out, n_in), rule.init_weight)
     Wf = W.reshape(n_out * n_in)
     state = np.zeros(MAX_STATE)
     u = np.zeros(n_in)  # [obs_t, 1, o_{t-1}]
@@ -63,24 +96,25 @@ def run_trial(
     net_n = np.zeros(n_out)
     out_n = np.zeros(n_out)
     o_prev = np.zeros(n_out)
-    m = window if form == 1 else 1
+    m = rule.window if FORM == 1 else 1
     Hpre = np.zeros((n_syn, m))
     Hpost = np.zeros((n_syn, m))
     Htheta = np.zeros((n_syn, m))
     Hr = np.zeros(m)
     rng = np.empty(1, dtype=np.uint64)
     rng[0] = seed
+    levels = task.levels
     n_levels = levels.shape[0]
+    block, max_steps, reward_scale = task.block, task.max_steps, task.reward_scale
     y = 0.0
-    reset_each = rule_reset == RESET_SYNAPSE
     for ep in range(n_episodes):
         params = levels[(ep // block) % n_levels]
-        env_reset(family, state, params)
-        if reset_policy_state:
+        env_reset(FAMILY, state, params)
+        if rule.reset_policy_state:
             o_prev[:] = 0.0
-        if rule_reset == RESET_EPISODE:
+        if RESET == RESET_EPISODE:
             y = 0.0
-        if form == 1:
+        if FORM == 1:
             Hpre[:] = 0.0
             Hpost[:] = 0.0
             Htheta[:] = 0.0
@@ -93,9 +127,9 @@ def run_trial(
         t = 0
         while True:
             policy_forward(W, u, net, out)
-            a = select_action(net, out, argmax_mode, rng)
-            output_activation(out, a, output_mode)
-            r, done = env_step(family, state, a, params)
+            a = argmax_tiebreak(net if ARGMAX == ARGMAX_NET else out, rng)
+            output_activation(out, a, OUTPUT)
+            r, done = env_step(FAMILY, state, a, params)
             total += r
             t += 1
             rs = r / reward_scale
@@ -103,38 +137,18 @@ def run_trial(
             un[d] = 1.0
             for j in range(n_out):
                 un[d + 1 + j] = out[j]
-            for k in range(n_in):
-                pre[k] = u[k]
-            if pre_mode == 1:
-                for j in range(n_out):
-                    pre[d + 1 + j] = out[j]
-            if rule_reset == RESET_STEP:
+            presynaptic(u, out, d, PRE, pre)
+            if RESET == RESET_STEP:
                 y = 0.0
-            if form == 3:
-                y = sweep_eq3(Wf, rows, cols, pre, out, rs, w, y, reset_each)
+            if FORM == 3:
+                y = sweep_eq3(Wf, rows, cols, pre, out, rs, w, y, RESET == RESET_SYNAPSE)
             else:
-                policy_forward(W, un, net_n, out_n)
-                output_activation(out_n, first_argmax(net_n if argmax_mode == ARGMAX_NET else out_n), output_mode)
-                for k in range(n_in):
-                    pre_n[k] = un[k]
-                if pre_mode == 1:
-                    for j in range(n_out):
-                        pre_n[d + 1 + j] = out_n[j]
-                if form == 2:
-                    y = sweep_eq2(Wf, rows, cols, pre_n, out_n, pre, out, rs, w, y, reset_each)
+                lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n)
+                if FORM == 2:
+                    y = sweep_eq2(Wf, rows, cols, pre_n, out_n, pre, out, rs, w, y, RESET == RESET_SYNAPSE)
                 else:
-                    for s in range(n_syn):
-                        for l in range(m - 1, 0, -1):
-                            Hpre[s, l] = Hpre[s, l - 1]
-                            Hpost[s, l] = Hpost[s, l - 1]
-                            Htheta[s, l] = Htheta[s, l - 1]
-                        Hpre[s, 0] = pre[cols[s]]
-                        Hpost[s, 0] = out[rows[s]]
-                        Htheta[s, 0] = Wf[rows[s] * n_in + cols[s]]
-                    for l in range(m - 1, 0, -1):
-                        Hr[l] = Hr[l - 1]
-                    Hr[0] = rs
-                    y = sweep_eq1(Wf, rows, cols, pre_n, out_n, Hpre, Hpost, Htheta, Hr, w, y, reset_each)
+                    push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, out, Wf, rs)
+                    y = sweep_eq1(Wf, rows, cols, pre_n, out_n, Hpre, Hpost, Htheta, Hr, w, y, RESET == RESET_SYNAPSE)
             if done or t >= max_steps:
                 break
             for k in range(n_in):
@@ -147,28 +161,28 @@ def run_trial(
         final[s] = Wf[s]
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def run_population(
-    family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
-    W_rules, form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state, output_mode,
-    reward_scale, init_weight, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps, final,
-):
-    """Trials ``first_trial .. first_trial + n_trials - 1`` of each rule ``W_rules[i]``.
+@lru_cache(maxsize=None)
+def population_kernel(spec: KernelSpec):
+    """The population kernel specialised to ``spec`` (compiled once per process, cached on disk).
 
-    Fills ``returns[i, k, e]``, ``steps[i, k, e]`` and the final policy weights ``final[i, k]``. Trial
-    ``first_trial + k`` of rule ``first_rule + i`` draws from the stream
-    ``stream_seed(seed, first_rule + i, first_trial + k)``, so a run split into chunks of rules or of
-    trials (threads, Ray tasks) gives the same numbers as one call.
+    ``kernel(task, rule, W_rules, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps,
+    final)`` runs trials ``first_trial .. first_trial + n_trials - 1`` of each rule ``W_rules[i]`` and
+    fills ``returns[i, k, e]``, ``steps[i, k, e]`` and ``final[i, k]``. Trial ``first_trial + k`` of rule
+    ``first_rule + i`` draws from ``stream_seed(seed, first_rule + i, first_trial + k)``, so a run split
+    into chunks of rules or of trials (threads, Ray tasks) gives the same numbers as one call.
     """
-    n_rules = W_rules.shape[0]
-    for job in prange(n_rules * n_trials):
-        i = job // n_trials
-        k = job % n_trials
-        run_trial(
-            family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_out,
-            W_rules[i], form, window, rows, cols, argmax_mode, pre_mode, rule_reset, reset_policy_state, output_mode,
-            reward_scale, init_weight, n_episodes, stream_seed(seed, first_rule + i, first_trial + k), returns[i, k], steps[i, k], final[i, k],
-        )
+    FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT = (int(v) for v in spec)
+
+    @njit(parallel=True, cache=True, error_model="numpy")
+    def run_population(task, rule, W_rules, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps, final):
+        n_rules = W_rules.shape[0]
+        for job in prange(n_rules * n_trials):
+            i = job // n_trials
+            k = job % n_trials
+            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, W_rules[i], n_episodes,
+                   stream_seed(seed, first_rule + i, first_trial + k), returns[i, k], steps[i, k], final[i, k])
+
+    return run_population
 
 
 class Rollout(NamedTuple):
@@ -179,38 +193,8 @@ class Rollout(NamedTuple):
     final_weights: np.ndarray  # float64 [P, T, n_out, n_in]: policy weights at the end of the trial
 
 
-@dataclass(frozen=True)
-class RuleSettings:
-    """The rule form and the unstated readings, as chosen in ``conf/rule`` and ``conf/policy``."""
-
-    form: int = 3
-    window: int = 1
-    state_reset: str = "step"  # synapse | step | episode | trial
-    recurrent_pre: str = "input"  # input (o_{t-1}) | current (o_t)
-    argmax: str = "net"  # net | activation
-    order_major: str = "output"  # output | input
-    bias_position: str = "last"  # last | first
-    reset_policy_state: bool = True  # o_{t-1} := 0 at each episode start
-    output: str = "tanh"  # tanh | winner | onehot: the output layer's activation after the action is chosen
-    init_weight: float = 1.0
-
-    def __post_init__(self):
-        require(self.form in (1, 2, 3), "rule.form", f"must be 1, 2 or 3 (Eq. 1/2/3), got {self.form!r}")
-        require(isinstance(self.window, int) and not isinstance(self.window, bool) and self.window >= 1, "rule.window", f"must be an integer >= 1, got {self.window!r}")
-        require(self.state_reset in RESET_NAMES, "rule.state_reset", f"must be one of {list(RESET_NAMES)}, got {self.state_reset!r}")
-        require(self.recurrent_pre in ("input", "current"), "rule.recurrent_pre", f"must be 'input' or 'current', got {self.recurrent_pre!r}")
-        require(self.argmax in ("net", "activation"), "policy.argmax", f"must be 'net' or 'activation', got {self.argmax!r}")
-        require(self.order_major in ("output", "input"), "policy.order", f"must be 'output' or 'input', got {self.order_major!r}")
-        require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
-        require(self.output in OUTPUT_NAMES, "policy.output", f"must be one of {list(OUTPUT_NAMES)}, got {self.output!r}")
-
-    @property
-    def n_weights(self) -> int:
-        return rule_size(self.form, self.window)
-
-
 class Simulator:
-    """Runs rules on a task: the Python face of :func:`run_population` (arrays in, arrays out)."""
+    """Runs rules on a task: the Python face of the population kernel (arrays in, arrays out)."""
 
     def __init__(self, task: Task, rule: RuleSettings = RuleSettings()):
         self.task = task
@@ -220,13 +204,17 @@ class Simulator:
         self.rows = order // n_in
         self.cols = order % n_in
         self.n_synapses = int(order.shape[0])
+        self.spec = KernelSpec.of(task, rule)
+        self.task_params = task.params
+        self.rule_params = RuleParams(self.rows, self.cols, int(rule.window), float(rule.init_weight),
+                                      bool(rule.reset_policy_state))
 
     def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
-            first_rule: int = 0):
+            first_rule: int = 0) -> Rollout:
         """Run ``n_trials`` trials of ``n_episodes`` for each rule of ``weights[P, n_w]``.
 
-        Returns a :class:`Rollout`. Rules are numbered from ``first_rule`` and trials from
-        ``first_trial``; their random streams follow the numbers.
+        Rules are numbered from ``first_rule`` and trials from ``first_trial``; their random streams
+        follow the numbers.
         """
         W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
         require(W.shape[1] == self.rule.n_weights, "agent.weights",
@@ -238,14 +226,9 @@ class Simulator:
         returns = np.zeros((P, n_trials, n_episodes))
         steps = np.zeros((P, n_trials, n_episodes), dtype=np.int64)
         final = np.zeros((P, n_trials, self.n_synapses))
-        t, r = self.task, self.rule
-        run_population(
-            t.family_id, t.levels, t.block, t.max_steps, t.obs_idx, t.obs_center, t.obs_half, t.n_actions,
-            W, r.form, r.window, self.rows, self.cols,
-            ARGMAX_NET if r.argmax == "net" else ARGMAX_ACTIVATION,
-            1 if r.recurrent_pre == "current" else 0,
-            RESET_NAMES[r.state_reset], bool(r.reset_policy_state), OUTPUT_NAMES[r.output],
-            t.reward_scale, r.init_weight, int(first_rule), int(first_trial), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64), returns, steps, final,
+        population_kernel(self.spec)(
+            self.task_params, self.rule_params, W, int(first_rule), int(first_trial), int(n_trials), int(n_episodes),
+            np.uint64(int(seed) % 2**64), returns, steps, final,
         )
-        n_in = t.obs_dim + 1 + t.n_actions
-        return Rollout(returns, steps, final.reshape(P, n_trials, t.n_actions, n_in))
+        t = self.task
+        return Rollout(returns, steps, final.reshape(P, n_trials, t.n_actions, t.obs_dim + 1 + t.n_actions))

@@ -4,18 +4,16 @@ import os
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 
+from plasticrl.config import CONF_DIR as CONF, compose
 from plasticrl.envs import build_task
 
 ROOT = Path(__file__).resolve().parent.parent
-CONF = str(ROOT / "conf")
 TASKS = ("mountain_car", "mountain_car_vp", "ns_mountain_car", "acrobot", "cart_pole")
 
 
 def compose_cfg(*overrides: str):
-    with initialize_config_dir(config_dir=CONF, version_base=None):
-        return compose("config", overrides=list(overrides))
+    return compose(overrides)
 
 
 def make_task(name: str, observability: str = "partial", *overrides: str):

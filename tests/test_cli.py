@@ -101,3 +101,66 @@ def test_parallel_sweep_gives_every_job_its_own_directory(tmp_path, cli_env):
     assert len(found) == 4 and len(set(found)) == 4
     tasks = {pd.read_parquet(p)["task"].iloc[0] for p in sweep.rglob("online.parquet")}
     assert tasks == {"mountain_car", "acrobot"}
+
+
+def test_a_sweep_with_a_bad_element_launches_nothing(tmp_path, cli_env):
+    sweep = tmp_path / "sweep"
+    res = plasticrl("-m", "agent=rule", "agent.weights=paper", "task=mountain_car,acrobot", "evaluation.trials=2,-1",
+                    *TINY[1:], f"hydra.sweep.dir={sweep}", env=cli_env)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "evaluation.trials: must be an integer >= 1, got -1" in lines[0] and "sweep job" in lines[0]
+    assert not sweep.exists()  # not one job ran
+
+
+def test_a_sweep_lists_the_jobs_that_failed_while_running(tmp_path, cli_env):
+    sweep = tmp_path / "sweep"
+    # seed=1's job directory already holds a foreign checkpoint: found only when that job runs
+    job = sweep / "s1"
+    job.mkdir(parents=True)
+    (job / "checkpoint.npz").write_bytes(b"not a checkpoint")
+    res = plasticrl("-m", "task=mountain_car", "seed=0,1", "evolution.trials=1", "evolution.generations=1",
+                    "optimizer.population=8", *TINY, f"hydra.sweep.dir={sweep}", "hydra.sweep.subdir=s${seed}",
+                    env=cli_env)
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert "sweep: 2 job(s)" in res.stdout and ", 1 failed" in res.stdout
+    assert "failed: s1: checkpoint:" in res.stdout
+    assert (sweep / "s0" / "online.parquet").exists()
+
+
+def test_summary_lines_also_go_to_the_run_log(tmp_path, cli_env):
+    out = tmp_path / "run"
+    res = plasticrl("agent=rule", "agent.weights=paper", "task=acrobot", *TINY, f"hydra.run.dir={out}", env=cli_env)
+    assert res.returncode == 0, res.stderr
+    log = (out / "plasticrl.log").read_text()
+    assert "rule_paper on acrobot: mean return over the last" in log and f"wrote {out / 'online.parquet'}" in log
+
+
+CRAFTED = '''
+import pickle, numpy as np, pathlib
+class Boom:
+    def __reduce__(self):
+        return (pathlib.Path.write_text, (pathlib.Path({marker!r}), "pwned"))
+np.savez({path!r}, evil=np.array([Boom()], dtype=object))
+pathlib.Path({pkl!r}).write_bytes(pickle.dumps(Boom()))
+'''
+
+
+@pytest.mark.parametrize("name", ["checkpoint.npz", "checkpoint.pkl"])
+def test_a_crafted_checkpoint_runs_no_code(tmp_path, cli_env, name):
+    out = tmp_path / "run"
+    out.mkdir()
+    marker = tmp_path / "pwned.txt"
+    code = CRAFTED.format(marker=str(marker), path=str(out / "checkpoint.npz"), pkl=str(tmp_path / "evil.pkl"))
+    subprocess.run([sys.executable, "-c", code], check=True)
+    assert not marker.exists()
+    if name == "checkpoint.pkl":  # the old pickle format: refused without being opened
+        (out / "checkpoint.npz").unlink()
+        (out / "checkpoint.pkl").write_bytes((tmp_path / "evil.pkl").read_bytes())
+    res = plasticrl("task=mountain_car", "evolution.trials=1", "evolution.generations=1", "optimizer.population=8", *TINY,
+                    f"hydra.run.dir={out}", env=cli_env)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("plasticrl: error: ") and "checkpoint" in lines[0], lines
+    assert not marker.exists()  # nothing in the file was executed
+    assert not (out / "evolution.parquet").exists()

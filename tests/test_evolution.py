@@ -4,8 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from plasticrl import evolution
-from plasticrl.evolution import LocalBackend
+from plasticrl import paper
+from plasticrl.agents import evolve as evolution
+from plasticrl.agents.common import TestSpec, run_test_phase
+from plasticrl.agents.evolve import LocalBackend
 from plasticrl.experiment import prepare
 from plasticrl.simulate import Simulator
 
@@ -40,7 +42,7 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt
     monkeypatch.setattr(evolution.Fitness, "__call__", dying)
     with pytest.raises(KeyboardInterrupt):
         prepare(cfg.copy()).run(cut)
-    assert (cut / "checkpoint.pkl").exists() and not (cut / "evolution.parquet").exists()
+    assert (cut / "checkpoint.npz").exists() and not (cut / "evolution.parquet").exists()
     monkeypatch.setattr(evolution.Fitness, "__call__", original)
     prepare(cfg.copy()).run(cut)
     for a, b in zip(_tables(whole), _tables(cut)):
@@ -52,8 +54,8 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt
 
 def test_checkpoint_key_ignores_what_does_not_shape_training():
     base = evolution.config_hash(compose_cfg("task=ns_mountain_car"))
-    for same in ("task.sarsa.full.alpha=0.3", "task.test.trials=5", "task.reproduce=[evolve]", "threads=1",
-                 "evaluation.progress=false", "task.paper_rule=[0,0,0,0,0,0]"):
+    for same in ("sarsa.full.alpha=0.3", "evaluation.trials=5", "evaluation.episodes=7", "reproduction.parts=[evolve]",
+                 "threads=1", "evaluation.progress=false", "reproduction.quick.generations=3", "agent=sarsa"):
         assert evolution.config_hash(compose_cfg("task=ns_mountain_car", same)) == base, same
     for other in ("task.fitness.episodes=20", "task.physics.force=0.002", "optimizer.population=40", "seed=1",
                   "evolution.generations=50", "rule=eq2"):
@@ -103,11 +105,8 @@ def test_ray_backend_equals_local():
 
 
 def test_test_phase_resumes_from_saved_chunks(tmp_path, monkeypatch):
-    from plasticrl import experiment
-    from plasticrl.experiment import TestSpec, run_test_phase
-
     sim = Simulator(make_task("acrobot"))
-    w = np.array(compose_cfg("task=acrobot").task.paper_rule)
+    w = np.array(paper.TABLE4["acrobot"])
     spec = TestSpec(trials=5, episodes=3, last=3, seed=4, progress=False)
     whole = run_test_phase(sim, w, spec, "rule_paper", chunk=2)
     calls = {"n": 0}

@@ -262,7 +262,7 @@ def test_memetic_beats_plain_cosyne_per_generation():
     # measured best after 10 generations (m = 20, n = 10, sigma 0.3), seeds 0-4:
     # CMA-CoSyNe -0.04 .. -0.05, CoSyNe -0.19 .. -0.61
     for seed in range(5):
-        mem = CMACoSyNe(10, np.random.default_rng(seed), population=20, cma_sigma=0.3)
+        mem = CMACoSyNe(10, np.random.default_rng(seed), population=20, cma_sigma=0.3, mutation_prob=0.3, mutation_scale=0.3)
         plain = CoSyNe(10, np.random.default_rng(seed), population=20)
         for _ in range(10):
             mem.run_generation(neg_sphere)

@@ -11,7 +11,8 @@ from matplotlib import image as mpimg
 from scipy import stats
 
 from plasticrl.errors import ConfigError
-from plasticrl.report import figures, paper
+from plasticrl import paper
+from plasticrl.report import figures
 from plasticrl.report.report import find_inputs, redraw, write_report
 from plasticrl.report.tables import (
     format_number,

@@ -6,18 +6,18 @@ import sys
 import pandas as pd
 import pytest
 
-from plasticrl.report.paper import TABLE2
+from plasticrl.paper import TABLE2
 
 from .conftest import compose_cfg
 from .test_cli import plasticrl
 
 TINY = ["evolution.generations=2", "evolution.trials=1", "evaluation.trials=2", "evaluation.episodes=12",
-        "optimizer.population=8", "optimizer.cma_iterations=2", "agent.table1.trials=1", "agent.table1.episodes=3",
+        "optimizer.population=8", "agent.table1.trials=1", "agent.table1.episodes=3",
         "agent.table1.grid=100", "task.max_steps=200"]
 
 
 def test_generalisation_schedule_covers_all_ordered_pairs():
-    g = compose_cfg("task=ns_mountain_car").task.generalisation
+    g = compose_cfg("task=ns_mountain_car").reproduction.generalisation
     levels = list(g.levels)
     pairs = {(a, b) for a, b in zip(levels, levels[1:])}
     assert len(levels) * g.block == g.episodes == 210

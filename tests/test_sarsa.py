@@ -16,17 +16,18 @@ from plasticrl.sarsa.agent import (
     traces_accumulate,
     traces_clear,
 )
-from plasticrl.sarsa.config import load_task_config
 from plasticrl.sarsa.reference import reference_run_trial
 
-MC = load_task_config("mountain_car")
+from .conftest import compose_cfg
+
+MC = compose_cfg("task=mountain_car")
 MC_FULL = dict(OmegaConf.to_container(MC.sarsa.full))
 MC_PARTIAL = dict(OmegaConf.to_container(MC.sarsa.partial))
 
 
 def task_and_settings(name, obs):
-    cfg = load_task_config(name)
-    return build_task(cfg, obs), dict(OmegaConf.to_container(cfg.sarsa[obs]))
+    cfg = compose_cfg(f"task={name}")
+    return build_task(cfg.task, obs), dict(OmegaConf.to_container(cfg.sarsa[obs]))
 
 
 # --------------------------------------------------------------------------- the update core on a chain

@@ -4,13 +4,14 @@ import numba
 import numpy as np
 import pytest
 
-from plasticrl.nets import rule_size
+from plasticrl.paper import TABLE4
 from plasticrl.reference import reference_trial
+from plasticrl.rule import rule_size
 from plasticrl.simulate import RuleSettings, Simulator
 
 from .conftest import compose_cfg, make_task
 
-PAPER = {name: np.array(compose_cfg(f"task={name}").task.paper_rule) for name in ("mountain_car", "acrobot", "cart_pole", "ns_mountain_car")}
+PAPER = {name: np.array(w) for name, w in TABLE4.items()}
 
 
 CASES = [
@@ -108,7 +109,7 @@ def test_weights_carry_over_across_episodes_and_restart_per_trial():
 
 def test_output_layer_readings_closed_form():
     """policy.output: what the rule sees as "post" after the argmax, checked on one hand-computed step."""
-    from plasticrl.nets import OUTPUT_NAMES, output_activation
+    from plasticrl.policy import OUTPUT_NAMES, output_activation
 
     for mode, expected in (("tanh", [0.2, -0.5, 0.7]), ("winner", [0.0, 0.0, 0.7]), ("onehot", [0.0, 0.0, 1.0])):
         out = np.array([0.2, -0.5, 0.7])

@@ -44,6 +44,12 @@ class Task:
     def obs_dim(self) -> int:
         return int(self.obs_idx.shape[0])
 
+    @property
+    def params(self) -> core.TaskParams:
+        """The kernels' view of this task (one flat, read-only tuple of arrays and scalars)."""
+        return core.TaskParams(int(self.family_id), self.levels, int(self.block), int(self.max_steps), self.obs_idx,
+                               self.obs_center, self.obs_half, int(self.n_actions), float(self.reward_scale))
+
     def level_of_episode(self, n_episodes: int) -> np.ndarray:
         """Difficulty p of each of the first ``n_episodes`` episodes."""
         ep = np.arange(n_episodes)
@@ -123,3 +129,14 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
         max_steps=max_steps,
         reward_scale=reward_scale,
     )
+
+
+def with_schedule(cfg: Mapping[str, Any], observability: str, levels, block: int) -> Task:
+    """The task of config ``cfg`` with its difficulty schedule replaced by ``levels`` in blocks of
+    ``block`` episodes (Figure 2B's generalisation test of the NS task)."""
+    from omegaconf import OmegaConf
+
+    tcfg = OmegaConf.to_container(cfg, resolve=True) if OmegaConf.is_config(cfg) else dict(cfg)
+    require(tcfg.get("schedule") is not None, "task.schedule", f"task {tcfg.get('name')!r} has no difficulty schedule to replace")
+    tcfg["schedule"] = {**tcfg["schedule"], "levels": [float(v) for v in levels], "block": int(block)}
+    return build_task(tcfg, observability)

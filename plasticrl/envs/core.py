@@ -1,11 +1,29 @@
-"""Dispatch from a task family id to its jitted ``reset`` / ``step``, and the shared ``observe``."""
+"""Dispatch from a task family id to its jitted ``reset`` / ``step``, the shared ``observe``, and the
+task's face towards every kernel (:class:`TaskParams`)."""
 
+from typing import NamedTuple
+
+import numpy as np
 from numba import njit
 
 from . import acrobot, cart_pole, mountain_car
 
 MOUNTAIN_CAR, ACROBOT, CART_POLE = 0, 1, 2
 MAX_STATE = 4
+
+
+class TaskParams(NamedTuple):
+    """What a trial kernel reads of a task, built once by :attr:`plasticrl.envs.Task.params`."""
+
+    family: int  # MOUNTAIN_CAR | ACROBOT | CART_POLE
+    levels: np.ndarray  # float64 [L, n_params]: physics per difficulty level
+    block: int  # episodes per level before the schedule moves on
+    max_steps: int  # the step cap of an episode
+    obs_idx: np.ndarray  # int64: observed state variables
+    obs_center: np.ndarray  # float64 per state variable
+    obs_half: np.ndarray  # float64 per state variable
+    n_actions: int
+    reward_scale: float  # the rule sees r / reward_scale
 
 
 @njit(cache=True, error_model="numpy")

@@ -55,22 +55,24 @@ import numpy as np
 
 from plasticrl.errors import require
 
+from .settings import CoSyNeSettings, defaults
+
 __all__ = ["CoSyNeParams", "CoSyNe", "one_point_crossover", "cauchy_mutation", "permute_subpopulations"]
 
 
 @dataclass(frozen=True)
 class CoSyNeParams:
-    """CoSyNe hyper-parameters (see the module docstring for their meaning and defaults)."""
+    """CoSyNe hyper-parameters, validated (defaults: :class:`plasticrl.optim.settings.CoSyNeSettings`)."""
 
     n_weights: int
-    population: int = 200
-    n_offspring: int | None = None
-    mutation_prob: float = 0.3
-    mutation_scale: float = 0.3
-    permutation_prob: float = 1.0
-    permute_offspring: bool = True
-    elitism: bool = True
-    init_range: tuple[float, float] = (-1.0, 1.0)
+    population: int
+    n_offspring: int | None
+    mutation_prob: float
+    mutation_scale: float
+    permutation_prob: float
+    permute_offspring: bool
+    elitism: bool
+    init_range: tuple[float, float]
     segments: tuple[int, ...] | None = None
 
     @property
@@ -184,7 +186,7 @@ class CoSyNe:
     ``rows = es.ask()`` returns all ``m`` networks (every generation: permutation makes new combinations);
     ``es.tell(fitness)`` runs selection, crossover, mutation and permutation and advances ``generation``.
 
-    Parameters are those of :class:`CoSyNeParams`; ``rng`` is a ``numpy.random.Generator`` (or a seed);
+    Settings are the keywords of :class:`~plasticrl.optim.settings.CoSyNeSettings` (their defaults too); ``rng`` is a ``numpy.random.Generator`` (or a seed);
     ``key_prefix`` is the config path used in :class:`ConfigError` keys.
     """
 
@@ -192,34 +194,22 @@ class CoSyNe:
         self,
         n_weights: int,
         rng: np.random.Generator | int,
-        population: int = 200,
-        n_offspring: int | None = None,
-        mutation_prob: float = 0.3,
-        mutation_scale: float = 0.3,
-        permutation_prob: float = 1.0,
-        permute_offspring: bool = True,
-        elitism: bool = True,
-        init_range: tuple[float, float] = (-1.0, 1.0),
         segments: Sequence[int] | None = None,
         key_prefix: str = "optimizer",
+        **settings,
     ):
-        self.params = CoSyNeParams(
-            n_weights=n_weights,
-            population=population,
-            n_offspring=n_offspring,
-            mutation_prob=mutation_prob,
-            mutation_scale=mutation_scale,
-            permutation_prob=permutation_prob,
-            permute_offspring=permute_offspring,
-            elitism=elitism,
-            init_range=tuple(init_range) if isinstance(init_range, Sequence) else init_range,
-            segments=None if segments is None else tuple(segments),
-        )
+        values = defaults(CoSyNeSettings)  # the one definition of CoSyNe's defaults
+        unknown = sorted(set(settings) - set(values))
+        require(not unknown, f"{key_prefix}.{unknown[0] if unknown else ''}", f"unknown CoSyNe setting; allowed: {sorted(values)}")
+        values.update(settings)
+        r = values["init_range"]
+        values["init_range"] = tuple(r) if isinstance(r, Sequence) and not isinstance(r, str) else r
+        self.params = CoSyNeParams(n_weights=n_weights, segments=None if segments is None else tuple(segments), **values)
         self.params.validate(key_prefix)
         self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         lo, hi = self.params.init_range
         # --- state ---
-        self.P = self.rng.uniform(lo, hi, size=(population, n_weights))
+        self.P = self.rng.uniform(lo, hi, size=(self.params.population, n_weights))
         self.generation = 0
         self.evaluations = 0
         self.best_x = np.full(n_weights, np.nan)

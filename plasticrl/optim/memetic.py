@@ -41,6 +41,7 @@ from plasticrl.errors import require
 
 from .cmaes import VARIANTS, CMAParams, OnePlusOneCMA, RngLike
 from .cosyne import CoSyNe
+from .settings import CMACoSyNeSettings, defaults
 
 __all__ = ["LocalSearchResult", "cma_local_search", "CMACoSyNe"]
 
@@ -102,23 +103,26 @@ class CMACoSyNe:
     (:attr:`last_fitness` then holds that generation's fitness). :meth:`run_generation` does one generation
     with a batch fitness function.
 
-    Parameters: ``cma_iterations`` (20), ``cma_sigma`` (1.0), ``lamarckian`` (True), ``cma_variant``
-    ("2009"), ``cma_constants`` (overrides of the (1+1)-CMA-ES constants), and every
-    :class:`~plasticrl.optim.cosyne.CoSyNe` keyword (``population``, ``mutation_prob`` ...).
+    Settings (defaults in :class:`~plasticrl.optim.settings.CMACoSyNeSettings`): ``cma_iterations``,
+    ``cma_sigma``, ``lamarckian``, ``cma_variant`` and every :class:`~plasticrl.optim.cosyne.CoSyNe`
+    keyword (``population``, ``mutation_prob`` ...); ``cma_constants`` overrides the (1+1)-CMA-ES constants.
     """
 
     def __init__(
         self,
         n_weights: int,
         rng: np.random.Generator | int,
-        cma_iterations: int = 20,
-        cma_sigma: float = 1.0,
-        lamarckian: bool = True,
-        cma_variant: str = "2009",
         cma_constants: dict | None = None,
         key_prefix: str = "optimizer",
-        **cosyne_kwargs,
+        **settings,
     ):
+        values = defaults(CMACoSyNeSettings)  # the one definition of CMA-CoSyNe's defaults
+        unknown = sorted(set(settings) - set(values) - {"segments"})
+        require(not unknown, f"{key_prefix}.{unknown[0] if unknown else ''}", f"unknown CMA-CoSyNe setting; allowed: {sorted(values)}")
+        values.update(settings)
+        cma_iterations, cma_sigma = values.pop("cma_iterations"), values.pop("cma_sigma")
+        lamarckian, cma_variant = values.pop("lamarckian"), values.pop("cma_variant")
+        cosyne_kwargs = values
         _validate_local(cma_iterations, cma_sigma, cma_variant, key_prefix)
         require(isinstance(lamarckian, (bool, np.bool_)), f"{key_prefix}.lamarckian",
                 f"must be true or false, got {lamarckian!r}")

@@ -13,8 +13,7 @@ def schedules(root: Path):
     Read from the ``.hydra/config.yaml`` that the NS job left under ``root``, so a redraw needs no
     simulation and no config composition. ``(None, None)`` when there is no NS job.
     """
-    from ..envs import build_task
-    from ..reproduce import generalisation_task
+    from ..envs import build_task, with_schedule
 
     for path in sorted(Path(root).rglob(".hydra/config.yaml")):
         cfg = OmegaConf.load(path)
@@ -22,9 +21,9 @@ def schedules(root: Path):
             ns = build_task(cfg.task, str(cfg.observability))
             n = int(cfg.evaluation.episodes)
             p_gen = None
-            if cfg.task.get("generalisation") is not None:
-                gen, n_gen = generalisation_task(cfg)
-                p_gen = gen.level_of_episode(n_gen)
+            g = OmegaConf.select(cfg, "reproduction.generalisation")
+            if g is not None:
+                p_gen = with_schedule(cfg.task, str(cfg.observability), g.levels, g.block).level_of_episode(int(g.episodes))
             return ns.level_of_episode(n), p_gen
     return None, None
 
@@ -48,9 +47,9 @@ class ReportCallback(Callback):
         meta = {
             "budget": str(config.get("budget", "custom")),
             "command": "plasticrl +experiment=" + ("reproduce_quick" if quick else "reproduce"),
-            "evolution": "per task: task.quick.evolution_trials trials x task.quick.generations generations" if quick
+            "evolution": "per task: reproduction.quick.evolution_trials trials x reproduction.quick.generations generations" if quick
             else "10 trials x 100 generations (Section 3.5)",
-            "testing": "per task: task.quick.test_trials trials; cart pole capped at task.quick.max_steps steps" if quick
+            "testing": "per task: reproduction.quick.test_trials trials; cart pole capped at reproduction.quick.max_steps steps" if quick
             else "30 trials x 1000 episodes (3000 for NS mountain car)",
             "seed": int(config.seed),
             "wall_s": round(time.perf_counter() - getattr(self, "t0", time.perf_counter()), 1),

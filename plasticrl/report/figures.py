@@ -22,7 +22,7 @@ from matplotlib.figure import Figure
 
 from plasticrl.errors import ConfigError
 
-from . import paper
+from .. import paper
 from .tables import ONLINE_COLUMNS, ordered, require_columns
 
 DPI = 100

@@ -33,7 +33,8 @@ import pandas as pd
 
 from plasticrl.errors import ConfigError
 
-from . import figures, paper
+from .. import paper
+from . import figures
 from .tables import (
     SARSA_AGENTS,
     categorise,

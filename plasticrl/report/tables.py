@@ -28,21 +28,28 @@ are independent.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from plasticrl.errors import ConfigError
+from ..errors import ConfigError
 
-from . import paper
+from .. import paper
+from ..stats import (
+    LABEL_COLUMNS,
+    LABEL_ORDER,
+    ONLINE_COLUMNS,
+    _labels,
+    _trial_means,
+    categorise,
+    last_episode_rows,
+    mann_whitney,
+    ordered,
+    per_trial_means,
+    require_columns,
+)
 
-#: Columns that hold labels; stored as pandas categoricals.
-LABEL_COLUMNS: tuple[str, ...] = ("agent", "task", "domain", "level")
-
-ONLINE_COLUMNS: tuple[str, ...] = ("agent", "task", "trial", "episode", "return")
 TABLE1_COLUMNS: tuple[str, ...] = ("domain", "level", "sarsa_best")
 
 #: Allowed values of the ``samples`` argument of :func:`table2`.
@@ -50,106 +57,6 @@ SAMPLE_KINDS: tuple[str, ...] = ("episodes", "trials")
 
 #: SARSA variants the evolved rule is tested against, in column order.
 SARSA_AGENTS: tuple[str, ...] = ("sarsa_full", "sarsa_partial")
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def require_columns(df: pd.DataFrame, columns: Sequence[str], key: str) -> None:
-    """Raise :class:`ConfigError` for ``key`` unless ``df`` has every column."""
-    missing = [c for c in columns if c not in df.columns]
-    if missing:
-        raise ConfigError(key, f"missing column(s) {missing}; has {list(df.columns)}")
-
-
-def ordered(values, preferred: Sequence[str]) -> list[str]:
-    """Distinct ``values`` as strings: those in ``preferred`` first (in that order), then the rest sorted."""
-    present = {str(v) for v in values}
-    return [v for v in dict.fromkeys(preferred) if v in present] + sorted(present.difference(preferred))
-
-
-#: Preferred category order of each label column (the paper's order).
-LABEL_ORDER: dict[str, tuple[str, ...]] = {
-    "agent": paper.AGENTS + paper.EXTRA_AGENTS,
-    "task": paper.TASKS + paper.TABLE1_DOMAINS,
-    "domain": paper.TABLE1_DOMAINS,
-    "level": paper.LEVELS,
-}
-
-
-def categorise(df: pd.DataFrame) -> pd.DataFrame:
-    """Copy of ``df`` with every label column (:data:`LABEL_COLUMNS`) as a categorical in the paper's order.
-
-    Categories are the values present, those known to the paper first (so
-    sorting and grouping follow the paper's tables), then the rest alphabetically.
-    """
-    out = df.copy()
-    for col in LABEL_COLUMNS:
-        if col in out.columns:
-            values = out[col].astype(str)
-            out[col] = pd.Categorical(values, categories=ordered(values.unique(), LABEL_ORDER[col]))
-    return out
-
-
-def _labels(df: pd.DataFrame, column: str) -> pd.Series:
-    return df[column].astype(str)
-
-
-def _window_sizes(tasks: pd.Series, last: int | None) -> pd.Series:
-    if last is None:
-        return tasks.astype(str).map(paper.last_episodes).astype(int)
-    if isinstance(last, bool) or not isinstance(last, (int, np.integer)) or last < 1:
-        raise ConfigError("last", f"must be an integer >= 1 or None, got {last!r}")
-    return pd.Series(int(last), index=tasks.index)
-
-
-# --------------------------------------------------------------------------- Table 2
-
-
-def last_episode_rows(online_df: pd.DataFrame, last: int | None = None) -> pd.DataFrame:
-    """Rows of the last N episodes of every (agent, task, trial).
-
-    N is ``last`` if given, else the task's Table 2 window (:func:`paper.last_episodes`).
-    "Last" means the N largest episode numbers of the trial; a trial with fewer
-    than N episodes contributes all of them.
-    """
-    require_columns(online_df, ONLINE_COLUMNS, "online")
-    df = online_df.reset_index(drop=True)
-    df = df.assign(agent=_labels(df, "agent"), task=_labels(df, "task"))
-    df = df.sort_values(["agent", "task", "trial", "episode"], kind="stable")
-    from_end = df.groupby(["agent", "task", "trial"], sort=False).cumcount(ascending=False)
-    return df[from_end < _window_sizes(df["task"], last)].reset_index(drop=True)
-
-
-def per_trial_means(online_df: pd.DataFrame, last: int | None = None) -> pd.DataFrame:
-    """Mean return per episode of each trial over its last N episodes.
-
-    Returns one row per (agent, task, trial) with columns ``agent``, ``task``,
-    ``trial``, ``mean_return`` and ``episodes`` (how many episodes were averaged).
-    N comes from the task's window (200; 500 for ``ns_mountain_car``) unless ``last`` is given.
-    """
-    return _trial_means(last_episode_rows(online_df, last))
-
-
-def _trial_means(rows: pd.DataFrame) -> pd.DataFrame:
-    out = (
-        rows.groupby(["agent", "task", "trial"], sort=True)["return"]
-        .agg(mean_return="mean", episodes="size")
-        .reset_index()
-    )
-    return categorise(out)
-
-
-def mann_whitney(x, y) -> tuple[float, float]:
-    """Two-sided Mann–Whitney U of ``x`` against ``y``: ``(U_x, p)``; NaNs if either is empty."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if x.size == 0 or y.size == 0:
-        return math.nan, math.nan
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        res = stats.mannwhitneyu(x, y, alternative="two-sided")
-    return float(res.statistic), float(res.pvalue)
 
 
 def _by_agent_task(frame: pd.DataFrame, column: str) -> dict[tuple[str, str], np.ndarray]:

@@ -51,7 +51,7 @@ the argmax is unique, so results are identical whatever the number of threads.
 """
 
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import numpy as np
 from numba import njit, prange
@@ -59,6 +59,7 @@ from numba import njit, prange
 from ..envs import Task
 from ..envs.core import MAX_STATE, env_reset, env_step, observe
 from ..errors import ConfigError, require
+from ..policy import argmax_tiebreak
 from ..rng import next_u64, randint, stream_seed
 from .tiles import RNDSEQ, tiles_per_action
 
@@ -146,30 +147,11 @@ def q_values(W, F, Q):
 @njit(cache=True)
 def select_action(Q, epsilon, rng):
     """Epsilon-greedy on ``Q`` with uniform random tie-breaking, from the stream ``rng``."""
-    n = Q.shape[0]
     if epsilon > 0.0:
         u = (next_u64(rng) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
         if u < epsilon:
-            return randint(rng, n)
-    best = Q[0]
-    arg = 0
-    count = 1
-    for a in range(1, n):
-        if Q[a] > best:
-            best = Q[a]
-            arg = a
-            count = 1
-        elif Q[a] == best:
-            count += 1
-    if count == 1:
-        return arg
-    k = randint(rng, count)
-    for a in range(n):
-        if Q[a] == best:
-            if k == 0:
-                return a
-            k -= 1
-    return arg
+            return randint(rng, Q.shape[0])
+    return argmax_tiebreak(Q, rng)
 
 
 @njit(cache=True)
@@ -236,13 +218,34 @@ def load_floats(obs, prev_obs, prev_action, window, window_action, n_intervals, 
 # --------------------------------------------------------------------------- trial kernels
 
 
+class SarsaParams(NamedTuple):
+    """What the SARSA kernels read of :class:`SarsaSettings` (built once by :meth:`SarsaSettings.params`)."""
+
+    step: float  # alpha / nT
+    gamma: float
+    lam: float
+    epsilon: float
+    n_tilings: int
+    n_intervals: int
+    window: int
+    window_action: bool
+    replacing: bool
+    memory: int
+    rndseq: np.ndarray
+    trace_cap: int
+    min_trace: float
+    w_init: float  # q_init / nT
+
+
 @njit(cache=True)
-def run_trial(
-    family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_actions,
-    step, gamma, lam, epsilon, n_tilings, n_intervals, window, window_action, replacing,
-    memory, rndseq, trace_cap, min_trace, n_episodes, seed, w_init, returns, steps,
-):
+def run_trial(task, agent, n_episodes, seed, returns, steps):
     """One SARSA(lambda) trial; writes ``returns[e]`` and ``steps[e]`` for each episode ``e``."""
+    family, levels, block, max_steps = task.family, task.levels, task.block, task.max_steps
+    obs_idx, obs_center, obs_half, n_actions = task.obs_idx, task.obs_center, task.obs_half, task.n_actions
+    step, gamma, lam, epsilon = agent.step, agent.gamma, agent.lam, agent.epsilon
+    n_tilings, n_intervals, window, window_action = agent.n_tilings, agent.n_intervals, agent.window, agent.window_action
+    replacing, memory, rndseq, w_init = agent.replacing, agent.memory, agent.rndseq, agent.w_init
+    trace_cap, min_trace = agent.trace_cap, agent.min_trace
     d = obs_idx.shape[0]
     W = np.full(memory, w_init)
     pos = np.full(memory, -1, dtype=np.int32)
@@ -295,18 +298,10 @@ def run_trial(
 
 
 @njit(parallel=True, cache=True)
-def run_sarsa_trials(
-    family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_actions,
-    step, gamma, lam, epsilon, n_tilings, n_intervals, window, window_action, replacing,
-    memory, rndseq, trace_cap, min_trace, n_trials, n_episodes, seed, w_init, returns, steps,
-):
+def run_sarsa_trials(task, agent, n_trials, n_episodes, seed, returns, steps):
     """``n_trials`` independent trials (``prange``); trial ``k`` uses ``stream_seed(seed, 0, k)``."""
     for k in prange(n_trials):
-        run_trial(
-            family, levels, block, max_steps, obs_idx, obs_center, obs_half, n_actions,
-            step, gamma, lam, epsilon, n_tilings, n_intervals, window, window_action, replacing,
-            memory, rndseq, trace_cap, min_trace, n_episodes, stream_seed(seed, 0, k), w_init, returns[k], steps[k],
-        )
+        run_trial(task, agent, n_episodes, stream_seed(seed, 0, k), returns[k], steps[k])
 
 
 # --------------------------------------------------------------------------- Python face
@@ -336,6 +331,12 @@ class SarsaSettings:
     def step(self) -> float:
         """Per-weight step size ``alpha / nT`` (see the module docstring)."""
         return self.alpha / self.tilings
+
+    def params(self, memory: int) -> SarsaParams:
+        """The kernels' view of these settings with a hashed table of ``memory`` weights."""
+        return SarsaParams(self.step, self.gamma, self.lambda_, self.epsilon, self.tilings, self.intervals, self.window,
+                           self.window_action, self.traces == "replacing", int(memory), RNDSEQ, TRACE_CAP, MIN_TRACE,
+                           self.q_init / self.tilings)
 
     @classmethod
     def from_mapping(cls, settings: Mapping) -> "SarsaSettings":
@@ -398,11 +399,6 @@ def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, see
     require(isinstance(memory, (int, np.integer)) and 1 <= memory <= 2**31 - 1, "agent.memory", f"must be an integer in [1, 2^31 - 1], got {memory!r}")
     returns = np.zeros((int(n_trials), int(n_episodes)))
     steps = np.zeros((int(n_trials), int(n_episodes)), dtype=np.int64)
-    t = task
-    run_sarsa_trials(
-        t.family_id, t.levels, t.block, t.max_steps, t.obs_idx, t.obs_center, t.obs_half, t.n_actions,
-        s.step, s.gamma, s.lambda_, s.epsilon, s.tilings, s.intervals, s.window, s.window_action,
-        s.traces == "replacing", int(memory), RNDSEQ, TRACE_CAP, MIN_TRACE, int(n_trials), int(n_episodes),
-        np.uint64(int(seed) % 2**64), s.q_init / s.tilings, returns, steps,
-    )
+    run_sarsa_trials(task.params, s.params(memory), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64),
+                     returns, steps)
     return returns, steps

@@ -29,12 +29,12 @@ import pandas as pd
 from numba import njit
 from omegaconf import OmegaConf
 
+from ..config import compose
 from ..envs import build_task
 from ..envs.core import MOUNTAIN_CAR, env_step
 from ..envs.mountain_car import MAX_POS, MAX_SPEED, MIN_POS, N_ACT, START_V, START_X, VP_PENALTY
 from ..errors import require
 from .agent import run_sarsa
-from .config import load_task_config
 
 LEVELS = (("easy", 0.0), ("medium", 0.5), ("hard", 1.0))
 DOMAINS = ("mountain_car", "mountain_car_vp")
@@ -186,10 +186,8 @@ def exact_optimum_convergence(params: np.ndarray, grids=(250, 500, 1000, 2000, 4
 def level_task(domain: str, p: float, observability: str = "full", conf_dir=None):
     """The stationary task of Table 1: ``domain``'s config with gravity ``0.005 * p``."""
     require(domain in DOMAINS, "table1.domain", f"must be one of {list(DOMAINS)}, got {domain!r}")
-    cfg = load_task_config(domain, conf_dir)
-    cfg.physics.gravity = GRAVITY_SCALE * float(p)
-    cfg.schedule = None
-    return build_task(cfg, observability), cfg
+    cfg = compose([f"task={domain}", f"task.physics.gravity={GRAVITY_SCALE * float(p)!r}", "task.schedule=null"], conf_dir)
+    return build_task(cfg.task, observability), cfg
 
 
 def _grid(budget: Mapping):

@@ -1,4 +1,0 @@
-# SARSA(lambda) with hashed tile coding (Section 3.2, Appendix A); settings per task in task.sarsa.
-name: sarsa
-memory: 1000000              # hashed feature table size (Section 3.5: 10^6)
-settings: ${task.sarsa.${observability}}

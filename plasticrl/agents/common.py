@@ -1,0 +1,118 @@
+"""What every agent shares: the job and its result, the testing phase of Section 3.4, summary lines."""
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig
+
+from ..config import config_int
+from ..envs import Task
+from ..io import online_frame, write_parquet
+from ..paper import TABLE2
+from ..progress import Progress
+from ..rule import RuleSettings
+from ..simulate import Simulator
+from ..stats import per_trial_means
+
+
+@dataclass
+class Result:
+    """What a job leaves: the lines to print, and the tables and rules it wrote (also on disk)."""
+
+    run_dir: Path
+    lines: list[str] = field(default_factory=list)
+    online: pd.DataFrame | None = None
+    evolution: pd.DataFrame | None = None
+    rules: dict[str, np.ndarray] = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)  # e.g. train_s, kernel_s (evolve)
+
+
+@dataclass
+class Job:
+    """A validated job: ``run(run_dir)`` does the work and returns its :class:`Result`."""
+
+    agent: str
+    task: Task
+    run: Callable[[Path], Result]
+
+
+def rule_settings(cfg: DictConfig) -> RuleSettings:
+    """``cfg.rule`` and ``cfg.policy`` as :class:`RuleSettings` (validated, errors naming the key)."""
+    r, p = cfg.rule, cfg.policy
+    return RuleSettings(
+        form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
+        argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
+        reset_policy_state=bool(p.reset_state), init_weight=float(p.init_weight), output=str(p.output),
+    )
+
+
+@dataclass
+class TestSpec:
+    """The testing phase of Section 3.4: ``trials`` RL trials of ``episodes`` episodes."""
+
+    __test__ = False  # not a pytest class
+
+    trials: int
+    episodes: int
+    last: int
+    seed: int
+    progress: bool
+
+
+def test_spec(cfg: DictConfig) -> TestSpec:
+    trials = config_int(cfg, "evaluation.trials")
+    episodes = config_int(cfg, "evaluation.episodes")
+    last = config_int(cfg, "evaluation.last")
+    seed = config_int(cfg, "seed", 0)
+    return TestSpec(trials, episodes, min(last, episodes), seed, bool(cfg.evaluation.progress))
+
+
+test_spec.__test__ = False
+
+
+def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,
+                   scratch: Path | None = None) -> pd.DataFrame:
+    """Test one rule for ``spec.trials`` trials, in chunks of trials so that progress can be shown.
+
+    Trial ``k`` always draws from stream ``k`` of ``spec.seed``: chunking changes nothing. With
+    ``scratch``, each finished chunk is saved there and a rerun starts after the chunks it finds (long
+    cart-pole tests resume too); the caller removes ``scratch`` once the whole table is written.
+    """
+    import numba
+
+    chunk = chunk or max(1, numba.get_num_threads())
+    w = np.asarray(weights, dtype=np.float64)[None, :]
+    frames = []
+    prog = Progress(f"testing {label} on {sim.task.name}: trials", spec.trials, spec.progress)
+    for start in range(0, spec.trials, chunk):
+        n = min(chunk, spec.trials - start)
+        saved = scratch / f"{label}_trials_{start}_{n}.parquet" if scratch is not None else None
+        if saved is not None and saved.exists():
+            frames.append(pd.read_parquet(saved))
+            continue
+        ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)
+        frames.append(online_frame(label, sim.task.name, ro.returns[0], ro.steps[0], first_trial=start))
+        if saved is not None:
+            write_parquet(frames[-1], saved)
+        prog.update(start + n)
+    df = pd.concat(frames, ignore_index=True)
+    for col in ("agent", "task"):
+        df[col] = df[col].astype("category")
+    return df
+
+
+run_test_phase.__test__ = False
+
+
+def summary_line(df: pd.DataFrame, task: str, agent: str, last: int, paper_column: str | None) -> str:
+    """``<agent> on <task>: mean return over the last N episodes = ...`` with Table 2's value beside it."""
+    ours = float(per_trial_means(df, last)["mean_return"].mean())
+    line = f"{agent} on {task}: mean return over the last {last} episodes = {ours:.1f}"
+    if paper_column:
+        paper = TABLE2.get(task, {}).get(paper_column)
+        if paper is not None:
+            line += f"   (paper, Table 2 {paper_column}: {paper:g})"
+    return line

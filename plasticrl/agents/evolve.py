@@ -1,0 +1,218 @@
+"""``agent=evolve``, the paper's protocol (Sections 3.3-3.5): evolve rules, then test the best of
+generation 0 and the best found.
+
+Training: ``evolution.trials`` independent evolutionary trials of ``evolution.generations`` generations
+each. **Fitness is maximised**: it is the mean return over the last ``task.fitness.last`` episodes of
+``task.fitness.trials`` RL trials of ``task.fitness.episodes`` episodes (Section 3.5). A whole
+population is evaluated in one call of the population kernel (all cores), or split over a Ray cluster
+(``evaluation.backend=ray``) with identical results.
+
+Selection for testing: the best rule of generation 0 over all trials (``rule_gen0``) and the best rule
+found by any trial (``rule_final``: each trial's hall of fame, i.e. its best-ever rule; with CoSyNe's
+permutation the best row of the last generation need not be the best found).
+
+Resume: after every generation the optimiser state, the table rows so far and the counters are written
+atomically to ``checkpoint.npz`` (JSON and plain arrays, :func:`plasticrl.io.save_checkpoint`);
+rerunning the same command in the same run directory continues from there and ends with the same
+tables (``wall_s`` aside) as an uninterrupted run. A checkpoint of other training settings, or a file
+that is not our checkpoint, is refused with a one-line error and never executed.
+"""
+
+import hashlib
+import json
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from ..config import config_int
+from ..envs import Task
+from ..errors import ConfigError, require
+from ..io import load_checkpoint, save_checkpoint, save_rule, write_parquet
+from ..optim import CMACoSyNe, CoSyNe
+from ..progress import Progress
+from ..rng import stream_seed
+from ..simulate import Simulator
+from .common import Job, Result, rule_settings, run_test_phase, summary_line, test_spec
+
+OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe}
+#: The config nodes that shape training: a checkpoint resumes only under the same values.
+TRAINING_KEYS = ("task", "optimizer", "rule", "policy", "evolution", "seed", "observability")
+CHECKPOINT = "checkpoint.npz"
+
+
+def make_optimizer(ocfg: DictConfig, n_weights: int, rng: np.random.Generator):
+    """CoSyNe or CMA-CoSyNe from ``cfg.optimizer``; bad values raise ConfigError naming the key."""
+    name = ocfg.name
+    require(name in OPTIMIZERS, "optimizer.name", f"must be one of {list(OPTIMIZERS)}, got {name!r}")
+    settings = {k: v for k, v in OmegaConf.to_container(ocfg, resolve=True).items() if k != "name"}
+    return OPTIMIZERS[name](n_weights, rng, **settings)
+
+
+class LocalBackend:
+    """Evaluate a population in one call of the population kernel (numba ``prange`` over all cores)."""
+
+    def __init__(self, sim: Simulator):
+        self.sim = sim
+
+    def __call__(self, X, n_trials, n_episodes, seed):
+        return self.sim.run(X, n_trials, n_episodes, seed).returns
+
+
+class RayBackend:
+    """Evaluate a population on Ray: chunks of rules as tasks, numbered so results equal the local ones."""
+
+    def __init__(self, sim: Simulator, address, chunks):
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError("evaluation.backend", "'ray' needs the ray package: pip install 'plasticrl[ray]'") from None
+        self.ray = ray
+        if not ray.is_initialized():
+            ray.init(address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+        self.chunks = int(chunks or max(1, int(ray.cluster_resources().get("CPU", 1))))
+        self.sim_ref = ray.put(sim)
+        self.remote = ray.remote(_ray_chunk)
+
+    def __call__(self, X, n_trials, n_episodes, seed):
+        bounds = np.linspace(0, X.shape[0], min(self.chunks, X.shape[0]) + 1).astype(int)
+        futures = [self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, int(a))
+                   for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        return np.concatenate(self.ray.get(futures), axis=0)
+
+
+def _ray_chunk(sim, X, n_trials, n_episodes, seed, first_rule):
+    return sim.run(X, n_trials, n_episodes, seed, first_rule=first_rule).returns
+
+
+def make_backend(cfg: DictConfig, sim: Simulator):
+    backend = cfg.evaluation.backend
+    require(backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {backend!r}")
+    if backend == "local":
+        return LocalBackend(sim)
+    return RayBackend(sim, cfg.ray.address, cfg.ray.chunks)
+
+
+class Fitness:
+    """Section 3.5's fitness of a batch of rules; every call draws fresh, numbered random streams."""
+
+    def __init__(self, evaluate, trials: int, episodes: int, last: int, seed: int, trial: int):
+        self.evaluate, self.trials, self.episodes, self.last = evaluate, trials, episodes, last
+        self.seed, self.trial = seed, trial
+        self.calls = 0
+        self.kernel_s = 0.0
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        seed = int(stream_seed(np.uint64(self.seed), 1_000_003 + self.trial, self.calls))
+        self.calls += 1
+        t0 = time.perf_counter()
+        R = self.evaluate(np.ascontiguousarray(X, dtype=np.float64), self.trials, self.episodes, seed)
+        self.kernel_s += time.perf_counter() - t0
+        return R[:, :, -self.last:].mean(axis=(1, 2))
+
+
+def config_hash(cfg: DictConfig) -> str:
+    """What must match for a checkpoint to be resumed: the training groups (:data:`TRAINING_KEYS`).
+
+    The progress display, the backend, the thread count, the test phase, the baseline's and the
+    reproduction's settings live outside them and may change.
+    """
+    keep = OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(TRAINING_KEYS)), resolve=True)
+    return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _resume(out: Path, chash: str) -> dict:
+    """The checkpoint state in ``out``, or a fresh one; refuses what is not ours or not this run's."""
+    fresh = {"hash": chash, "trial": 0, "opt": None, "calls": 0, "rows": [], "gen0": [], "best": []}
+    if (out / "checkpoint.pkl").exists():  # an old or foreign format: never read
+        raise ConfigError("hydra.run.dir", f"{out} holds a checkpoint.pkl, which plasticrl never reads; choose another run directory")
+    path = out / CHECKPOINT
+    if not path.exists():
+        return fresh
+    state = load_checkpoint(path, "evolution")
+    if not isinstance(state, dict) or state.get("hash") != chash:
+        raise ConfigError("hydra.run.dir", f"{out} holds a checkpoint of a run with other settings; choose another run directory")
+    return state
+
+
+def prepare(cfg: DictConfig, task: Task) -> Job:
+    """Validate the training settings and return the job that runs training and testing."""
+    rule = rule_settings(cfg)
+    spec = test_spec(cfg)
+    n_evo = config_int(cfg, "evolution.trials")
+    n_gen = config_int(cfg, "evolution.generations")
+    f_trials = config_int(cfg, "task.fitness.trials")
+    f_episodes = config_int(cfg, "task.fitness.episodes")
+    f_last = config_int(cfg, "task.fitness.last")
+    require(f_last <= f_episodes, "task.fitness.last", f"must be <= task.fitness.episodes ({f_episodes}), got {f_last}")
+    make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
+    require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
+    seed = int(cfg.seed)
+    chash = config_hash(cfg)
+
+    def run(out: Path) -> Result:
+        sim = Simulator(task, rule)
+        backend = make_backend(cfg, sim)
+        ckpt_path = out / CHECKPOINT
+        state = _resume(out, chash)
+        lines = []
+        t_start, kernel_s = time.perf_counter(), 0.0
+        total = n_evo * n_gen
+        prog = Progress(f"evolving {cfg.optimizer.name} on {task.name}: generations", total, bool(cfg.evaluation.progress))
+        while state["trial"] < n_evo:
+            k = state["trial"]
+            opt = make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng([seed, k]))
+            if state["opt"] is not None:
+                opt.load_state_dict(state["opt"])
+            fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k)
+            fit.calls = state["calls"]
+            while opt.generation < n_gen:
+                t0 = time.perf_counter()
+                e0 = opt.evaluations
+                f = opt.run_generation(fit)
+                g = opt.generation - 1
+                if g == 0:  # after one generation the hall of fame holds generation 0's best rule
+                    state["gen0"].append((float(opt.best_f), opt.best_x.copy(), k))
+                wall = time.perf_counter() - t0
+                state["rows"].append(dict(trial=k, generation=g, best=float(np.max(f)), mean=float(np.mean(f)),
+                                          worst=float(np.min(f)), best_ever=float(opt.best_f),
+                                          evaluations=int(opt.evaluations - e0), wall_s=wall))
+                state["opt"], state["calls"] = opt.state_dict(), fit.calls
+                save_checkpoint(ckpt_path, state, "evolution")
+                done = k * n_gen + opt.generation
+                prog.update(done, f"trial {k + 1}/{n_evo}  best {np.max(f):9.2f}  ever {opt.best_f:9.2f}  "
+                                  f"{(opt.evaluations - e0) / max(wall, 1e-9):8.0f} evals/s")
+            kernel_s += fit.kernel_s
+            state["best"].append((float(opt.best_f), opt.best_x.copy(), k))
+            state["trial"], state["opt"], state["calls"] = k + 1, None, 0
+            save_checkpoint(ckpt_path, state, "evolution")
+
+        evo = pd.DataFrame(state["rows"])
+        evo.insert(0, "task", pd.Categorical([task.name] * len(evo)))
+        write_parquet(evo, out / "evolution.parquet")
+        f0, x0, k0 = max(state["gen0"], key=lambda t: t[0])
+        fF, xF, kF = max(state["best"], key=lambda t: t[0])
+        meta = dict(task=task.name, optimizer=str(cfg.optimizer.name), seed=seed)
+        save_rule(out / "rule_gen0.json", x0, rule.form, rule.window, fitness=f0, evolutionary_trial=k0, generation=0, **meta)
+        save_rule(out / "rule_final.json", xF, rule.form, rule.window, fitness=fF, evolutionary_trial=kF, generation=n_gen - 1, **meta)
+        lines.append(f"training: best fitness generation 0 = {f0:.2f} (trial {k0}), best found = {fF:.2f} (trial {kF})")
+        train_s = time.perf_counter() - t_start
+        if kernel_s > 0:
+            lines.append(f"training wall time {train_s:.1f} s, {100 * (1 - kernel_s / train_s):.1f}% of it outside the population kernel")
+        frames = []
+        for label, w, col in (("rule_gen0", x0, "rule_gen0"), ("rule_final", xF, "rule_final")):
+            frames.append(run_test_phase(sim, w, spec, label, scratch=out / ".partial"))
+            lines.append(summary_line(frames[-1], task.name, label, spec.last, col))
+        online = pd.concat(frames, ignore_index=True)
+        for c in ("agent", "task"):
+            online[c] = online[c].astype("category")
+        write_parquet(online, out / "online.parquet")
+        shutil.rmtree(out / ".partial", ignore_errors=True)
+        lines.append(f"wrote {out / 'evolution.parquet'}, {out / 'online.parquet'}, rule_gen0.json, rule_final.json")
+        return Result(out, lines, online=online, evolution=evo, rules={"rule_gen0": np.asarray(x0), "rule_final": np.asarray(xF)},
+                      timing={"train_s": train_s, "kernel_s": kernel_s})
+
+    return Job("evolve", task, run)

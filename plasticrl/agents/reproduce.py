@@ -1,0 +1,103 @@
+"""``agent=reproduce``: one task's share of the paper's tables and figures, part by part.
+
+Parts (``reproduction.parts``, from ``conf/reproduction/<task>.yaml``): ``evolve`` (training + testing
+of the gen-0 and best rules, :mod:`.evolve`), ``paper`` (Table 4's rule), ``sarsa_full`` /
+``sarsa_partial`` (the baseline), ``sarsa_full_replacing`` (full-state SARSA with Sutton's replacing
+traces, the variant whose numbers match the paper's; reported beside "SARSA (full)"),
+``generalisation`` (Figure 2B: the evolved NS rule on ``reproduction.generalisation``'s schedule) and
+``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
+and training resumes from its checkpoint, so a rerun continues where the last one stopped. The report
+(:mod:`plasticrl.report`) reads the tables back from the folders.
+"""
+
+import shutil
+import time
+from pathlib import Path
+
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from ..envs import Task, build_task, with_schedule
+from ..errors import require
+from ..io import load_rule, write_parquet
+from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
+from ..sarsa import SarsaSettings
+from ..simulate import Simulator
+from . import evolve
+from .common import Job, Result, TestSpec, rule_settings, run_test_phase, summary_line, test_spec
+from .rule import paper_weights
+from .sarsa import sarsa_online
+
+PARTS = ("evolve", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
+
+
+def generalisation_task(cfg: DictConfig) -> tuple[Task, int]:
+    """The task with Figure 2B's schedule (``reproduction.generalisation``) and its number of episodes."""
+    g = OmegaConf.select(cfg, "reproduction.generalisation")
+    require(g is not None, "reproduction.generalisation", f"task {cfg.task.name!r} defines no generalisation schedule")
+    return with_schedule(cfg.task, str(cfg.observability), g.levels, g.block), int(g.episodes)
+
+
+def prepare(cfg: DictConfig, task: Task) -> Job:
+    rule = rule_settings(cfg)
+    spec = test_spec(cfg)
+    parts = list(cfg.agent.parts)
+    bad = [p for p in parts if p not in PARTS]
+    require(not bad, "agent.parts", f"unknown part {bad[0] if bad else ''!r}; allowed: {list(PARTS)}")
+    evolve_job = evolve.prepare(cfg, task) if "evolve" in parts else None
+    sarsa = {}
+    for part in ("sarsa_full", "sarsa_partial", "sarsa_full_replacing"):
+        if part in parts:
+            obs = part.split("_")[1]
+            settings = OmegaConf.to_container(cfg.sarsa[obs], resolve=True)
+            if part == "sarsa_full_replacing":
+                settings["traces"] = "replacing"
+            sarsa[part] = (build_task(cfg.task, obs), SarsaSettings.from_mapping(settings))
+    if "generalisation" in parts:
+        require("evolve" in parts, "agent.parts", "'generalisation' tests the evolved rule: list 'evolve' before it")
+        gen_task, gen_episodes = generalisation_task(cfg)
+    if "paper" in parts and task.name not in TABLE4:
+        parts.remove("paper")
+
+    def run(out: Path) -> Result:
+        lines = []
+        for part in parts:
+            d = out / part
+            t0 = time.perf_counter()
+            if part == "evolve":
+                lines += evolve_job.run(d).lines if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
+            elif part == "paper":
+                if not (d / "online.parquet").exists():
+                    df = run_test_phase(Simulator(task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")
+                    write_parquet(df, d / "online.parquet")
+                    shutil.rmtree(d / ".partial", ignore_errors=True)
+                df = pd.read_parquet(d / "online.parquet")
+                lines.append(summary_line(df, task.name, "rule_paper", spec.last, "rule_final"))
+            elif part in sarsa:
+                if not (d / "online.parquet").exists():
+                    t, s = sarsa[part]
+                    write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part), d / "online.parquet")
+                df = pd.read_parquet(d / "online.parquet")
+                lines.append(summary_line(df, task.name, part, spec.last, PAPER_COLUMN_FOR_AGENT.get(part, part)))
+            elif part == "generalisation":
+                if not (d / "generalisation.parquet").exists():
+                    w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)
+                    gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress)
+                    df = run_test_phase(Simulator(gen_task, rule), w, gspec, "rule_final", scratch=d / ".partial")
+                    df["p"] = gen_task.level_of_episode(gen_episodes)[df["episode"].to_numpy()]
+                    write_parquet(df, d / "generalisation.parquet")
+                    shutil.rmtree(d / ".partial", ignore_errors=True)
+                lines.append(f"generalisation: {d / 'generalisation.parquet'}")
+            elif part == "table1":
+                if not (d / "table1.parquet").exists():
+                    from ..sarsa import table1
+
+                    budget = OmegaConf.to_container(cfg.agent.table1, resolve=True)
+                    grid = int(budget.pop("grid"))
+                    budget = {k: tuple(v) if isinstance(v, list) else v for k, v in budget.items()}
+                    write_parquet(table1(budget, grid=grid, seed=spec.seed), d / "table1.parquet")
+                lines.append(f"table1: {d / 'table1.parquet'}")
+            lines.append(f"  ({part}: {time.perf_counter() - t0:.1f} s)")
+        return Result(out, lines)
+
+    return Job("reproduce", task, run)

@@ -1,0 +1,72 @@
+# plasticrl: the top-level config. Every value the paper states is a default here or in a group.
+# Each group owns its keys; what belongs to a task *and* another group lives in a specialising group
+# chosen by the task's name (Hydra's "specializing configuration"): optimizer_task, evaluation_task,
+# sarsa, reproduction. Groups come after _self_, so they override the values below.
+defaults:
+  - _self_
+  - optimizer: cosyne        # CoSyNe; conf/task/cart_pole.yaml picks CMA-CoSyNe (Section 3.3)
+  - task: mountain_car
+  - agent: evolve
+  - rule: eq3
+  - optional optimizer_task@optimizer: ${optimizer}_${task}   # Section 3.5's per-task population and mutation
+  - optional evaluation_task@evaluation: ${task}              # Section 3.4's per-task testing length
+  - optional sarsa: ${task}                                   # Appendix A, Table 3
+  - optional reproduction: ${task}                            # what make reproduce runs for the task
+
+seed: 0
+observability: partial       # partial (velocities removed) | full
+threads: null                # numba threads; null = all cores
+
+policy:                      # Section 2.1, and the readings the paper leaves open (docs/semantics.md)
+  init_weight: 1.0
+  argmax: net                # net (argmax over the net input) | activation (over tanh)
+  order: output              # synapse order the rule visits: output-major | input-major
+  bias_position: last        # bias synapse last | first within that order
+  reset_state: true          # policy's recurrent activations reset to 0 at each episode start
+  output: tanh               # output layer after the argmax: tanh (all keep tanh) | winner (winner's tanh, 0 elsewhere) | onehot
+
+evaluation:                  # the testing phase (Section 3.4; conf/evaluation_task/ for the NS task's 3000 / 500)
+  trials: 30
+  episodes: 1000
+  last: 200                  # Table 2 averages the last 200 episodes
+  backend: local             # local (numba prange) | ray
+  progress: true
+
+evolution:                   # the training phase (Section 3.5)
+  trials: 10
+  generations: 100
+
+ray:
+  address: null              # null: start a local Ray; "auto": join a running cluster
+  chunks: null               # population chunks per generation; null = number of Ray CPUs
+
+hydra:
+  run:
+    dir: outputs/${agent.name}/${task.name}/${dirname:${hydra:job.override_dirname}}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${agent.name}/${task.name}/${dirname:${hydra:job.override_dirname}}
+  help:
+    app_name: plasticrl
+    header: |
+      plasticrl: evolved nonlinear local RL rules (the paper's protocol), SARSA(lambda) baseline, reproduction.
+
+      Examples:
+        plasticrl agent=rule agent.weights=paper task=acrobot     test a Table 4 rule (30 trials x 1000 episodes)
+        plasticrl task=acrobot optimizer=cosyne rule=eq2 seed=3   evolve, then test the gen-0 and best rules
+        plasticrl agent=sarsa task=cart_pole observability=full   the SARSA(lambda) baseline
+        plasticrl +experiment=reproduce_quick                     every table and figure, reduced budget
+        plasticrl -m task=mountain_car,acrobot seed=0,1           a sweep (hydra/launcher=local: parallel)
+      Outputs: outputs/<agent>/<task>/<overrides>/ (online.parquet, evolution.parquet, rule_*.json).
+      Fitness is maximised. Readings the paper leaves open: policy.* and rule.* (docs/semantics.md).
+    footer: |
+      Print the composed config without running: plasticrl --cfg job [overrides]. Hydra's own options: --hydra-help.
+  callbacks:
+    sweep_summary:             # after a -m sweep: the jobs run and those that failed
+      _target_: plasticrl.cli.SweepSummary
+  job:
+    name: plasticrl
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [agent, task, threads, evaluation.progress, evaluation.backend, ray.address, ray.chunks]

@@ -1,0 +1,3 @@
+# What `make reproduce` runs for mountain_car_vp (conf/agent/reproduce.yaml) and the reduced budget of `make reproduce-quick`.
+parts: [table1]
+quick: {evolution_trials: 1, generations: 1, test_trials: 5, max_steps: 1000}

@@ -1,0 +1,73 @@
+"""Where the configs live and how to compose them: the one door from Hydra's YAML to a config object.
+
+The configs ship inside the package (``plasticrl/conf``, package data), so a wheel works from any
+directory; the checkout's top-level ``conf`` is a link to the same folder. Users add their own config
+groups or options with Hydra's search path: ``plasticrl --config-dir my_conf ...`` on the command line,
+or ``compose(..., config_dir="my_conf")`` here, where ``my_conf/task/my_task.yaml`` then becomes
+``task=my_task``.
+"""
+
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from .errors import ConfigError
+
+CONF_DIR = str(Path(__file__).resolve().parent / "conf")
+GROUPS = ("task", "agent", "optimizer", "rule", "experiment")
+
+
+
+def register_schemas() -> None:
+    """The structured configs behind ``conf/optimizer/*.yaml`` (each optimizer's keys defined once)."""
+    from hydra.core.config_store import ConfigStore
+
+    from .optim.settings import SETTINGS
+
+    cs = ConfigStore.instance()
+    for name, cls in SETTINGS.items():
+        cs.store(group="optimizer", name=f"{name}_schema", node=cls)
+
+
+register_schemas()
+
+if not OmegaConf.has_resolver("dirname"):
+    OmegaConf.register_new_resolver("dirname", lambda s: s.replace("/", "_") if s else "default")
+
+
+def compose(overrides=(), config_dir: str | None = None) -> DictConfig:
+    """The composed config for Hydra-style ``overrides`` (``["task=acrobot", "seed=3"]``).
+
+    ``config_dir``: an extra folder of config groups searched before the package's own.
+    """
+    from hydra import compose as hydra_compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    overrides = list(overrides)
+    if config_dir is not None:
+        overrides.append(f"hydra.searchpath=[file://{Path(config_dir).resolve()}]")
+    running = GlobalHydra.instance()
+    outer = running.hydra if running.is_initialized() else None  # called from inside a Hydra app (a job)
+    if outer is not None:
+        running.clear()
+    try:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+            return hydra_compose("config", overrides=overrides)
+    finally:
+        if outer is not None:
+            GlobalHydra.instance().initialize(outer)
+
+
+def options(group: str, config_dir: str | None = None) -> list[str]:
+    """The choices of a config group (the YAML files in ``conf/<group>/``, and in ``config_dir``)."""
+    dirs = [Path(CONF_DIR)] + ([Path(config_dir)] if config_dir else [])
+    return sorted({p.stem for d in dirs for p in (d / group).glob("*.yaml")})
+
+
+def config_int(cfg: DictConfig, key: str, low: int = 1) -> int:
+    """``cfg[key]`` as an integer ``>= low``, or a :class:`ConfigError` naming the key."""
+    v = OmegaConf.select(cfg, key)
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+        raise ConfigError(key, f"must be an integer >= {low}, got {v!r}")
+    return int(v)

@@ -15,6 +15,7 @@ such as ``rule="eq2"`` too). Bad settings raise :class:`plasticrl.errors.ConfigE
 Fitness is maximised everywhere.
 """
 
+import hashlib
 import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -23,7 +24,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from .agents.common import Result, TestSpec, rule_settings, run_test_phase
+from .agents.common import Result, TestSpec, rule_settings, run_id, run_test_phase
 from .config import compose
 from .envs import Task, build_task
 from .experiment import prepare, set_threads
@@ -124,7 +125,9 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
         w = np.asarray(weights, dtype=np.float64)
     from .simulate import Simulator
 
-    spec = TestSpec(int(trials), int(episodes), min(int(last or cfg.evaluation.last), int(episodes)), int(seed), bool(progress))
+    cfg.seed, cfg.evaluation.trials, cfg.evaluation.episodes = int(seed), int(trials), int(episodes)
+    run = hashlib.sha256((run_id(cfg) + w.tobytes().hex()).encode()).hexdigest()[:12]  # the config and the weights
+    spec = TestSpec(int(trials), int(episodes), min(int(last or cfg.evaluation.last), int(episodes)), int(seed), bool(progress), run)
     return run_test_phase(Simulator(tk, rule), w, spec, label)
 
 

@@ -36,8 +36,13 @@ def write_parquet(df: pd.DataFrame, path: Path) -> Path:
     return atomic_write(path, lambda tmp: df.to_parquet(tmp, index=False))
 
 
-def online_frame(agent: str, task: str, returns: np.ndarray, steps: np.ndarray, first_trial: int = 0) -> pd.DataFrame:
-    """One row per (trial, episode) of ``returns[T, E]`` / ``steps[T, E]``."""
+def online_frame(agent: str, task: str, returns: np.ndarray, steps: np.ndarray, first_trial: int = 0,
+                 seed: int = 0, run: str = "") -> pd.DataFrame:
+    """One row per (trial, episode) of ``returns[T, E]`` / ``steps[T, E]``.
+
+    ``seed`` and ``run`` (the run's id, :func:`plasticrl.agents.common.run_id`) tell runs apart when
+    tables of several runs are read together (:mod:`plasticrl.stats` groups by them).
+    """
     T, E = returns.shape
     return pd.DataFrame(
         {
@@ -47,8 +52,15 @@ def online_frame(agent: str, task: str, returns: np.ndarray, steps: np.ndarray, 
             "episode": np.tile(np.arange(E, dtype=np.int64), T),
             "return": returns.reshape(-1).astype(np.float64),
             "steps": steps.reshape(-1).astype(np.int64),
+            "seed": np.full(T * E, seed, dtype=np.int64),
+            "run": pd.Categorical([run] * (T * E)),
         }
     )
+
+
+def with_run(df: pd.DataFrame, seed: int, run: str) -> pd.DataFrame:
+    """``df`` with the ``seed`` and ``run`` columns of its run (evolution and Table 1 tables)."""
+    return df.assign(seed=np.full(len(df), seed, dtype=np.int64), run=pd.Categorical([run] * len(df)))
 
 
 def save_rule(path: Path, weights: np.ndarray, form: int, window: int, **meta) -> Path:

@@ -26,7 +26,7 @@ def test_rule_run_writes_online_parquet_same_for_1_and_2_threads(tmp_path, cli_e
         assert "paper, Table 2 rule_final: -74" in res.stdout
         frames.append(pd.read_parquet(out / "online.parquet"))
     df = frames[0]
-    assert list(df.columns) == ["agent", "task", "trial", "episode", "return", "steps"]
+    assert list(df.columns) == ["agent", "task", "trial", "episode", "return", "steps", "seed", "run"]
     assert len(df) == 12 and set(df["agent"]) == {"rule_paper"} and isinstance(df["agent"].dtype, pd.CategoricalDtype)
     pd.testing.assert_frame_equal(frames[0], frames[1])
 
@@ -164,3 +164,23 @@ def test_a_crafted_checkpoint_runs_no_code(tmp_path, cli_env, name):
     assert len(lines) == 1 and lines[0].startswith("plasticrl: error: ") and "checkpoint" in lines[0], lines
     assert not marker.exists()  # nothing in the file was executed
     assert not (out / "evolution.parquet").exists()
+
+
+def test_frames_of_two_seeds_pooled_keep_their_runs_apart(tmp_path, cli_env):
+    from plasticrl.stats import per_trial_means
+
+    frames = []
+    for seed in (0, 1):
+        out = tmp_path / f"s{seed}"
+        res = plasticrl("task=acrobot", "evolution.trials=1", "evolution.generations=1", "optimizer.population=8",
+                        f"seed={seed}", *TINY, f"hydra.run.dir={out}", env=cli_env)
+        assert res.returncode == 0, res.stderr
+        frames.append(pd.read_parquet(out / "online.parquet"))
+    assert frames[0]["run"].iloc[0] != frames[1]["run"].iloc[0] and set(frames[1]["seed"]) == {1}
+    pooled = per_trial_means(pd.concat(frames, ignore_index=True), last=4)
+    apart = pd.concat([per_trial_means(f, last=4) for f in frames], ignore_index=True)
+    assert len(pooled) == 2 * 2 * 3  # 2 runs x 2 agents x 3 trials: trial k of seed 0 never meets trial k of seed 1
+    key = ["seed", "agent", "trial"]
+    a = pooled.astype({"agent": str}).sort_values(key)["mean_return"].to_numpy()
+    b = apart.astype({"agent": str}).sort_values(key)["mean_return"].to_numpy()
+    np.testing.assert_array_equal(a, b)

@@ -1,12 +1,14 @@
 """What every agent shares: the job and its result, the testing phase of Section 3.4, summary lines."""
 
+import hashlib
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from ..config import config_int
 from ..envs import Task
@@ -60,6 +62,23 @@ class TestSpec:
     last: int
     seed: int
     progress: bool
+    run: str = ""  # the run's id (run_id), written into every row
+
+
+#: Keys that never change a run's numbers (display, parallelism, where results go): left out of run_id.
+NOT_SHAPING = ("hydra", "threads", "ray")
+NOT_SHAPING_EVALUATION = ("progress", "backend")
+
+
+def run_id(cfg: DictConfig) -> str:
+    """A short id of everything that shapes a run's numbers (the resolved config less display and
+    parallelism settings): two runs with the same id give the same tables."""
+    body = OmegaConf.to_container(cfg, resolve=True)
+    for key in NOT_SHAPING:
+        body.pop(key, None)
+    for key in NOT_SHAPING_EVALUATION:
+        body.get("evaluation", {}).pop(key, None)
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
 def test_spec(cfg: DictConfig) -> TestSpec:
@@ -67,7 +86,7 @@ def test_spec(cfg: DictConfig) -> TestSpec:
     episodes = config_int(cfg, "evaluation.episodes")
     last = config_int(cfg, "evaluation.last")
     seed = config_int(cfg, "seed", 0)
-    return TestSpec(trials, episodes, min(last, episodes), seed, bool(cfg.evaluation.progress))
+    return TestSpec(trials, episodes, min(last, episodes), seed, bool(cfg.evaluation.progress), run_id(cfg))
 
 
 test_spec.__test__ = False
@@ -94,12 +113,12 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
             frames.append(pd.read_parquet(saved))
             continue
         ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)
-        frames.append(online_frame(label, sim.task.name, ro.returns[0], ro.steps[0], first_trial=start))
+        frames.append(online_frame(label, sim.task.name, ro.returns[0], ro.steps[0], first_trial=start, seed=spec.seed, run=spec.run))
         if saved is not None:
             write_parquet(frames[-1], saved)
         prog.update(start + n)
     df = pd.concat(frames, ignore_index=True)
-    for col in ("agent", "task"):
+    for col in ("agent", "task", "run"):
         df[col] = df[col].astype("category")
     return df
 

@@ -31,7 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int
 from ..envs import Task
 from ..errors import ConfigError, require
-from ..io import load_checkpoint, save_checkpoint, save_rule, write_parquet
+from ..io import load_checkpoint, save_checkpoint, save_rule, with_run, write_parquet
 from ..optim import CMACoSyNe, CoSyNe
 from ..progress import Progress
 from ..rng import stream_seed
@@ -192,6 +192,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
 
         evo = pd.DataFrame(state["rows"])
         evo.insert(0, "task", pd.Categorical([task.name] * len(evo)))
+        evo = with_run(evo, seed, spec.run)
         write_parquet(evo, out / "evolution.parquet")
         f0, x0, k0 = max(state["gen0"], key=lambda t: t[0])
         fF, xF, kF = max(state["best"], key=lambda t: t[0])
@@ -207,7 +208,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             frames.append(run_test_phase(sim, w, spec, label, scratch=out / ".partial"))
             lines.append(summary_line(frames[-1], task.name, label, spec.last, col))
         online = pd.concat(frames, ignore_index=True)
-        for c in ("agent", "task"):
+        for c in ("agent", "task", "run"):
             online[c] = online[c].astype("category")
         write_parquet(online, out / "online.parquet")
         shutil.rmtree(out / ".partial", ignore_errors=True)

@@ -19,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ..envs import Task, build_task, with_schedule
 from ..errors import require
-from ..io import load_rule, write_parquet
+from ..io import load_rule, with_run, write_parquet
 from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from ..sarsa import SarsaSettings
 from ..simulate import Simulator
@@ -82,7 +82,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             elif part == "generalisation":
                 if not (d / "generalisation.parquet").exists():
                     w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)
-                    gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress)
+                    gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress, spec.run)
                     df = run_test_phase(Simulator(gen_task, rule), w, gspec, "rule_final", scratch=d / ".partial")
                     df["p"] = gen_task.level_of_episode(gen_episodes)[df["episode"].to_numpy()]
                     write_parquet(df, d / "generalisation.parquet")
@@ -95,7 +95,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                     budget = OmegaConf.to_container(cfg.agent.table1, resolve=True)
                     grid = int(budget.pop("grid"))
                     budget = {k: tuple(v) if isinstance(v, list) else v for k, v in budget.items()}
-                    write_parquet(table1(budget, grid=grid, seed=spec.seed), d / "table1.parquet")
+                    write_parquet(with_run(table1(budget, grid=grid, seed=spec.seed), spec.seed, spec.run), d / "table1.parquet")
                 lines.append(f"table1: {d / 'table1.parquet'}")
             lines.append(f"  ({part}: {time.perf_counter() - t0:.1f} s)")
         return Result(out, lines)

@@ -19,7 +19,7 @@ def sarsa_online(task: Task, settings: SarsaSettings, spec: TestSpec, memory: in
     prog = Progress(f"testing {label} on {task.name}: trials", spec.trials, spec.progress)
     returns, steps = run_sarsa(task, settings, spec.trials, spec.episodes, spec.seed, memory=memory)
     prog.update(spec.trials)
-    return online_frame(label, task.name, returns, steps)
+    return online_frame(label, task.name, returns, steps, seed=spec.seed, run=spec.run)
 
 
 def prepare(cfg: DictConfig, task: Task) -> Job:

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from .agents.common import Result, TestSpec, rule_settings, run_id, run_test_phase
+from .agents.common import Result, TestSpec, make_simulator, rule_settings, run_id, run_test_phase
 from .config import compose
 from .envs import Task, build_task
 from .experiment import prepare, set_threads
@@ -123,12 +123,10 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
         w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(weights), rule.form, rule.window)
     else:
         w = np.asarray(weights, dtype=np.float64)
-    from .simulate import Simulator
-
     cfg.seed, cfg.evaluation.trials, cfg.evaluation.episodes = int(seed), int(trials), int(episodes)
     run = hashlib.sha256((run_id(cfg) + w.tobytes().hex()).encode()).hexdigest()[:12]  # the config and the weights
     spec = TestSpec(int(trials), int(episodes), min(int(last or cfg.evaluation.last), int(episodes)), int(seed), bool(progress), run)
-    return run_test_phase(Simulator(tk, rule), w, spec, label)
+    return run_test_phase(make_simulator(cfg, tk, rule), w, spec, label)
 
 
 test_rule.__test__ = False  # not a pytest test when imported into a test module

@@ -58,9 +58,8 @@ def policy_forward(W, u, net, out):
 
 
 @njit(cache=True, error_model="numpy")
-def argmax_tiebreak(v, rng):
-    """Index of the largest value of ``v``; a tie among ``k`` values draws one uniformly from ``rng``
-    (one draw, only when ``k > 1``)."""
+def best_count(v):
+    """The largest value of ``v`` and how many entries share it."""
     best = v[0]
     n_best = 1
     for j in range(1, v.shape[0]):
@@ -69,13 +68,26 @@ def argmax_tiebreak(v, rng):
             n_best = 1
         elif v[j] == best:
             n_best += 1
-    pick = 0 if n_best == 1 else randint(rng, n_best)
+    return best, n_best
+
+
+@njit(cache=True, error_model="numpy")
+def nth_best(v, best, pick):
+    """Index of the ``pick``-th entry (from 0, in index order) of ``v`` equal to ``best``."""
     for j in range(v.shape[0]):
         if v[j] == best:
             if pick == 0:
                 return j
             pick -= 1
     return 0
+
+
+@njit(cache=True, error_model="numpy")
+def argmax_tiebreak(v, rng):
+    """Index of the largest value of ``v``; a tie among ``k`` values draws one uniformly from ``rng``
+    (one draw, only when ``k > 1``)."""
+    best, n_best = best_count(v)
+    return nth_best(v, best, 0 if n_best == 1 else randint(rng, n_best))
 
 
 @njit(cache=True, error_model="numpy")

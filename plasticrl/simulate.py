@@ -12,8 +12,8 @@ on ``[obs_{t+1}, 1, o_t]`` with the unmodified weights; then the rule sweeps all
 
 Kernels take two flat read-only tuples, :class:`~plasticrl.envs.core.TaskParams` and
 :class:`RuleParams`, and write plain output arrays. The switches that are fixed for a whole run (task
-family, rule form, argmax, pre-synaptic reading, state reset, output layer: :class:`KernelSpec`) are
-compile-time constants: :func:`population_kernel` builds (and numba caches) one kernel per combination,
+family, rule form, argmax, pre-synaptic reading, state reset, output layer, async/sync update:
+:class:`KernelSpec`) are compile-time constants: :func:`population_kernel` builds (and numba caches) one kernel per combination,
 so no step tests them.
 """
 
@@ -23,17 +23,20 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
+from .branches import distinct_branches, memo_plan
 from .envs import Task
 from .envs.core import MAX_STATE, env_reset, env_step, observe
 from .errors import require
-from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, argmax_tiebreak, output_activation, policy_forward, synapse_order
-from .rng import stream_seed
+from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_count, nth_best, output_activation, policy_forward, synapse_order
+from .rng import randint, stream_seed
 from .rule import (
     PRE_NAMES,
     RESET_EPISODE,
     RESET_NAMES,
     RESET_STEP,
     RESET_SYNAPSE,
+    UPDATE_ASYNC,
+    UPDATE_NAMES,
     RuleSettings,
     lookahead,
     presynaptic,
@@ -41,9 +44,13 @@ from .rule import (
     sweep_eq1,
     sweep_eq2,
     sweep_eq3,
+    sync_eq1,
+    sync_eq2,
+    sync_eq3,
+    sync_push_history,
 )
 
-__all__ = ["KernelSpec", "RuleParams", "Rollout", "RuleSettings", "Simulator", "population_kernel"]
+__all__ = ["Jobs", "KernelSpec", "RuleParams", "Rollout", "RuleSettings", "Simulator", "population_kernel"]
 
 
 class RuleParams(NamedTuple):
@@ -65,16 +72,30 @@ class KernelSpec(NamedTuple):
     pre_mode: int
     rule_reset: int
     output: int
+    update: int = UPDATE_ASYNC  # rule.update: async (the paper's) | sync (z^-n; plasticrl.rule.sync_eq3)
 
     @classmethod
     def of(cls, task: Task, rule: RuleSettings) -> "KernelSpec":
         return cls(int(task.family_id), int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
-                   RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output])
+                   RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update])
 
 
 @njit(inline="always", error_model="numpy")
-def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, seed, returns, steps, final):
+def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_episodes, seed, script, n_script, returns,
+           steps, final, log, n_log):
     """One RL trial; writes ``returns[e]``, ``steps[e]`` per episode and the final policy weights ``final``.
+
+    Ties. At the ``q``-th tie of the trial (``n`` outputs share the largest value) the choice among
+    them is ``script[q]`` when ``q < n_script``, else a draw from the trial's stream. Each tie is
+    logged as ``log[q] = (step of the trial, n, choice)``; ``n_log[0]`` is the number of ties, or -1
+    when they outgrew ``log`` (the trial's branch is then not known in full). The stream advances only
+    at ties, so two trials that choose alike at every tie are identical, step for step
+    (:mod:`plasticrl.branches` builds on that).
+
+    Synchronous rules (``UPDATE`` = sync): every synapse keeps its own rule state ``Y[j, k]`` (its own
+    output at the previous step; 0 at the trial's start, and at each episode's under ``RESET_EPISODE``;
+    never read under ``RESET_SYNAPSE``), and the sweep updates ``W`` in memory order from the same
+    pre-update values; ``rule.rows``/``rule.cols`` (the order) are not read.
 
     Inlined into each specialised population kernel, where the upper-case switches are constants.
     """
@@ -101,11 +122,22 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, 
     Hpost = np.zeros((n_syn, m))
     Htheta = np.zeros((n_syn, m))
     Hr = np.zeros(m)
+    SYNC = UPDATE != UPDATE_ASYNC
+    RECUR = RESET != RESET_SYNAPSE and RESET != RESET_STEP  # sync: is the z^-n state read
+    Y = np.zeros((n_out, n_in) if SYNC else (0, 0))  # sync: each synapse's own rule state
+    ms = m if SYNC and FORM == 1 else 0
+    Gpre = np.zeros((ms, n_in))  # sync Eq. 1 histories, lag-major (plasticrl.rule.sync_push_history)
+    Gpost = np.zeros((ms, n_out))
+    Gtheta = np.zeros((ms, n_out, n_in))
+    X = np.zeros(n_in if SYNC and FORM == 1 else 0)
     rng = np.empty(1, dtype=np.uint64)
     rng[0] = seed
     levels = task.levels
     n_levels = levels.shape[0]
     block, max_steps, reward_scale = task.block, task.max_steps, task.reward_scale
+    max_log = log.shape[0]
+    n_tie = 0
+    t_trial = 0
     y = 0.0
     for ep in range(n_episodes):
         params = levels[(ep // block) % n_levels]
@@ -114,7 +146,14 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, 
             o_prev[:] = 0.0
         if RESET == RESET_EPISODE:
             y = 0.0
-        if FORM == 1:
+            if SYNC:
+                Y[:] = 0.0
+        if FORM == 1 and SYNC:
+            Gpre[:] = 0.0
+            Gpost[:] = 0.0
+            Gtheta[:] = 0.0
+            Hr[:] = 0.0
+        elif FORM == 1:
             Hpre[:] = 0.0
             Hpost[:] = 0.0
             Htheta[:] = 0.0
@@ -127,11 +166,23 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, 
         t = 0
         while True:
             policy_forward(W, u, net, out)
-            a = argmax_tiebreak(net if ARGMAX == ARGMAX_NET else out, rng)
+            v = net if ARGMAX == ARGMAX_NET else out
+            best, n_best = best_count(v)
+            if n_best == 1:
+                a = nth_best(v, best, 0)
+            else:
+                pick = script[n_tie] if n_tie < n_script else randint(rng, n_best)
+                if n_tie < max_log:
+                    log[n_tie, 0] = t_trial
+                    log[n_tie, 1] = n_best
+                    log[n_tie, 2] = pick
+                n_tie += 1
+                a = nth_best(v, best, pick)
             output_activation(out, a, OUTPUT)
             r, done = env_step(FAMILY, state, a, params)
             total += r
             t += 1
+            t_trial += 1
             rs = r / reward_scale
             observe(state, obs_idx, obs_center, obs_half, un)
             un[d] = 1.0
@@ -140,7 +191,17 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, 
             presynaptic(u, out, d, PRE, pre)
             if RESET == RESET_STEP:
                 y = 0.0
-            if FORM == 3:
+            if SYNC:
+                if FORM == 3:
+                    sync_eq3(W, Y, pre, out, rs, w, RECUR)
+                else:
+                    lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n)
+                    if FORM == 2:
+                        sync_eq2(W, Y, pre_n, out_n, pre, out, rs, w, RECUR)
+                    else:
+                        sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, out, W, rs)
+                        sync_eq1(W, Y, X, pre_n, out_n, Gpre, Gpost, Gtheta, Hr, w, RECUR)
+            elif FORM == 3:
                 y = sweep_eq3(Wf, rows, cols, pre, out, rs, w, y, RESET == RESET_SYNAPSE)
             else:
                 lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n)
@@ -159,30 +220,31 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, w, n_episodes, 
         steps[ep] = t
     for s in range(n_out * n_in):
         final[s] = Wf[s]
+    n_log[0] = n_tie if n_tie <= max_log else -1
 
 
 @lru_cache(maxsize=None)
 def population_kernel(spec: KernelSpec):
     """The population kernel specialised to ``spec`` (compiled once per process, cached on disk).
 
-    ``kernel(task, rule, W_rules, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps,
-    final)`` runs trials ``first_trial .. first_trial + n_trials - 1`` of each rule ``W_rules[i]`` and
-    fills ``returns[i, k, e]``, ``steps[i, k, e]`` and ``final[i, k]``. Trial ``first_trial + k`` of rule
-    ``first_rule + i`` draws from ``stream_seed(seed, first_rule + i, first_trial + k)``, so a run split
-    into chunks of rules or of trials (threads, Ray tasks) gives the same numbers as one call.
+    ``kernel(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts,
+    returns, steps, final, logs, n_logs)`` runs job ``j``: a trial of rule ``W_rules[job_row[j]]`` drawing
+    from the stream ``stream_seed(seed, job_rule[j], job_trial[j])`` (the rule's and the trial's numbers
+    in the whole run), with the tie script ``scripts[j, :n_scripts[j]]``; it fills ``returns[j, e]``,
+    ``steps[j, e]``, ``final[j]``, the tie log ``logs[j]`` and ``n_logs[j]``. A run split into chunks of
+    jobs (threads, Ray tasks) gives the same numbers as one call.
     """
-    FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT = (int(v) for v in spec)
+    FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec)
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def run_population(task, rule, W_rules, first_rule, first_trial, n_trials, n_episodes, seed, returns, steps, final):
-        n_rules = W_rules.shape[0]
-        for job in prange(n_rules * n_trials):
-            i = job // n_trials
-            k = job % n_trials
-            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, task, rule, W_rules[i], n_episodes,
-                   stream_seed(seed, first_rule + i, first_trial + k), returns[i, k], steps[i, k], final[i, k])
+    def run_jobs(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
+                 final, logs, n_logs):
+        for j in prange(job_row.shape[0]):
+            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, W_rules[job_row[j]], n_episodes,
+                   stream_seed(seed, job_rule[j], job_trial[j]), scripts[j], n_scripts[j], returns[j], steps[j], final[j],
+                   logs[j], n_logs[j:j + 1])
 
-    return run_population
+    return run_jobs
 
 
 class Rollout(NamedTuple):
@@ -191,14 +253,34 @@ class Rollout(NamedTuple):
     returns: np.ndarray  # float64 [P, T, E]: sum of raw rewards
     steps: np.ndarray  # int64 [P, T, E]
     final_weights: np.ndarray  # float64 [P, T, n_out, n_in]: policy weights at the end of the trial
+    branches: np.ndarray | None = None  # int64 [P]: distinct tie-break branches among each rule's trials (memo)
+    simulated: int = 0  # trials actually simulated (the rest were copies of identical branches)
+
+
+class Jobs(NamedTuple):
+    """The outputs of :meth:`Simulator.run_jobs`, one row per job."""
+
+    returns: np.ndarray  # float64 [J, E]
+    steps: np.ndarray  # int64 [J, E]
+    final: np.ndarray  # float64 [J, S]
+    logs: np.ndarray  # int64 [J, max_ties, 3]: (step of the trial, outputs tied, choice) of each tie
+    n_logs: np.ndarray  # int64 [J]: ties met, -1 when more than max_ties
 
 
 class Simulator:
-    """Runs rules on a task: the Python face of the population kernel (arrays in, arrays out)."""
+    """Runs rules on a task: the Python face of the population kernel (arrays in, arrays out).
 
-    def __init__(self, task: Task, rule: RuleSettings = RuleSettings()):
+    ``memo`` (``evaluation.memo``, default on): a trial whose random stream chooses alike at every
+    tie of an already simulated trial of the same rule is identical to it, step for step, and is
+    copied instead of simulated (:mod:`plasticrl.branches`); the numbers are the same either way.
+    ``max_ties``: the ties a trial's log keeps (a trial with more is always simulated).
+    """
+
+    def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64):
         self.task = task
         self.rule = rule
+        self.memo = bool(memo)
+        self.max_ties = int(max_ties)
         order = synapse_order(task.obs_dim, task.n_actions, rule.order_major, rule.bias_position)
         n_in = task.obs_dim + 1 + task.n_actions
         self.rows = order // n_in
@@ -209,26 +291,51 @@ class Simulator:
         self.rule_params = RuleParams(self.rows, self.cols, int(rule.window), float(rule.init_weight),
                                       bool(rule.reset_policy_state))
 
-    def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
-            first_rule: int = 0) -> Rollout:
-        """Run ``n_trials`` trials of ``n_episodes`` for each rule of ``weights[P, n_w]``.
-
-        Rules are numbered from ``first_rule`` and trials from ``first_trial``; their random streams
-        follow the numbers.
-        """
+    def _weights(self, weights) -> np.ndarray:
         W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
         require(W.shape[1] == self.rule.n_weights, "agent.weights",
                 f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.rule.n_weights} weights, got {W.shape[1]}")
         require(bool(np.all(np.isfinite(W))), "agent.weights", "must be finite numbers")
+        return W
+
+    def run_jobs(self, W: np.ndarray, job_row, job_rule, job_trial, n_episodes: int, seed: int, scripts=None,
+                 n_scripts=None) -> Jobs:
+        """Simulate job ``j``: trial ``job_trial[j]`` of rule ``W[job_row[j]]`` numbered ``job_rule[j]``,
+        with an optional tie script (``scripts[j, :n_scripts[j]]``); one parallel kernel call."""
+        J = len(job_row)
+        as_i64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.int64))  # noqa: E731
+        if scripts is None:
+            scripts, n_scripts = np.zeros((J, 1), dtype=np.int64), np.zeros(J, dtype=np.int64)
+        out = Jobs(np.zeros((J, n_episodes)), np.zeros((J, n_episodes), dtype=np.int64), np.zeros((J, self.n_synapses)),
+                   np.zeros((J, self.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
+        if J:
+            population_kernel(self.spec)(
+                self.task_params, self.rule_params, W, as_i64(job_row), as_i64(job_rule), as_i64(job_trial), int(n_episodes),
+                np.uint64(int(seed) % 2**64), as_i64(scripts), as_i64(n_scripts), *out,
+            )
+        return out
+
+    def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
+            first_rule: int = 0, memo: bool | None = None) -> Rollout:
+        """Run ``n_trials`` trials of ``n_episodes`` for each rule of ``weights[P, n_w]``.
+
+        Rules are numbered from ``first_rule`` and trials from ``first_trial``; their random streams
+        follow the numbers. ``memo`` (default: the simulator's) copies trials that repeat a branch.
+        """
+        W = self._weights(weights)
         require(int(n_trials) >= 1, "evaluation.trials", f"must be an integer >= 1, got {n_trials}")
         require(int(n_episodes) >= 1, "evaluation.episodes", f"must be an integer >= 1, got {n_episodes}")
-        P = W.shape[0]
-        returns = np.zeros((P, n_trials, n_episodes))
-        steps = np.zeros((P, n_trials, n_episodes), dtype=np.int64)
-        final = np.zeros((P, n_trials, self.n_synapses))
-        population_kernel(self.spec)(
-            self.task_params, self.rule_params, W, int(first_rule), int(first_trial), int(n_trials), int(n_episodes),
-            np.uint64(int(seed) % 2**64), returns, steps, final,
-        )
+        P, T = W.shape[0], int(n_trials)
+        use_memo = self.memo if memo is None else bool(memo)
+        if use_memo:
+            plan = memo_plan(self, W, T, int(n_episodes), seed, int(first_trial), int(first_rule))
+        else:
+            rows = np.repeat(np.arange(P), T)
+            jobs = self.run_jobs(W, rows, rows + int(first_rule), np.tile(np.arange(T), P) + int(first_trial), int(n_episodes), seed)
+            source = np.arange(P * T).reshape(P, T)
+            plan = (jobs, source, np.array([distinct_branches(jobs, source[i]) for i in range(P)], dtype=np.int64), P * T)
+        jobs, source, branches, simulated = plan
         t = self.task
-        return Rollout(returns, steps, final.reshape(P, n_trials, t.n_actions, t.obs_dim + 1 + t.n_actions))
+        idx = source.reshape(-1)
+        return Rollout(jobs.returns[idx].reshape(P, T, -1), jobs.steps[idx].reshape(P, T, -1),
+                       jobs.final[idx].reshape(P, T, t.n_actions, t.obs_dim + 1 + t.n_actions), branches, simulated)

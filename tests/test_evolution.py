@@ -99,9 +99,14 @@ def test_ray_backend_equals_local():
     try:
         ray_backend = evolution.make_backend(cfg, sim)
         got = ray_backend(X, 2, 3, 99)
+        got_expected = ray_backend.expected(X, 3, 99, 64, 2)
     finally:
         ray.shutdown()
-    np.testing.assert_array_equal(got, LocalBackend(sim)(X, 2, 3, 99))
+    local = LocalBackend(sim)
+    for a, b in zip(got, local(X, 2, 3, 99)):  # returns, and each rule's distinct branches
+        np.testing.assert_array_equal(a, b)
+    for a, b in zip(got_expected, local.expected(X, 3, 99, 64, 2)):  # expected returns, leaves, capped
+        np.testing.assert_array_equal(a, b)
 
 
 def test_test_phase_resumes_from_saved_chunks(tmp_path, monkeypatch):

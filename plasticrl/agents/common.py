@@ -12,6 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ..config import config_int
 from ..envs import Task
+from ..errors import ConfigError
 from ..io import online_frame, write_parquet
 from ..paper import TABLE2
 from ..progress import Progress
@@ -48,6 +49,7 @@ def rule_settings(cfg: DictConfig) -> RuleSettings:
         form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
         argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
         reset_policy_state=bool(p.reset_state), init_weight=float(p.init_weight), output=str(p.output),
+        update=str(r.get("update", "async")),  # an own rule config without the key: the paper's async update
     )
 
 
@@ -92,17 +94,27 @@ def test_spec(cfg: DictConfig) -> TestSpec:
 test_spec.__test__ = False
 
 
+def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None) -> Simulator:
+    """The simulator of a job: ``cfg``'s rule and reading on ``task``, branch memoisation per ``evaluation.memo``."""
+    memo = OmegaConf.select(cfg, "evaluation.memo", default=True)
+    if not isinstance(memo, bool):
+        raise ConfigError("evaluation.memo", f"must be true or false, got {memo!r}")
+    return Simulator(task, rule or rule_settings(cfg), memo=memo)
+
+
 def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,
                    scratch: Path | None = None) -> pd.DataFrame:
     """Test one rule for ``spec.trials`` trials, in chunks of trials so that progress can be shown.
 
     Trial ``k`` always draws from stream ``k`` of ``spec.seed``: chunking changes nothing. With
     ``scratch``, each finished chunk is saved there and a rerun starts after the chunks it finds (long
-    cart-pole tests resume too); the caller removes ``scratch`` once the whole table is written.
+    cart-pole tests resume too); the caller removes ``scratch`` once the whole table is written. With
+    branch memoisation (``sim.memo``) the default chunk is every trial: a branch is simulated once per
+    chunk, so one chunk does the least work.
     """
     import numba
 
-    chunk = chunk or max(1, numba.get_num_threads())
+    chunk = chunk or (spec.trials if sim.memo else max(1, numba.get_num_threads()))
     w = np.asarray(weights, dtype=np.float64)[None, :]
     frames = []
     prog = Progress(f"testing {label} on {sim.task.name}: trials", spec.trials, spec.progress)
@@ -126,12 +138,32 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
 run_test_phase.__test__ = False
 
 
+def branch_summary(df: pd.DataFrame, last: int) -> str:
+    """The tested rule's distinct tie-break branches (trials with identical rows) and each one's mean
+    return over the last ``last`` episodes: ``3 branches: -67.0 / -67.0 / -113.3, 1/3 each``."""
+    groups: dict[bytes, list] = {}
+    for trial, rows in df.sort_values(["trial", "episode"]).groupby("trial", sort=True):
+        key = rows["return"].to_numpy().tobytes() + rows["steps"].to_numpy().tobytes()
+        groups.setdefault(key, []).append(float(rows["return"].to_numpy()[-last:].mean()))
+    n = sum(len(g) for g in groups.values())
+    order = sorted(groups.values(), key=lambda g: (-len(g), -g[0]))
+    means = " / ".join(f"{g[0]:.1f}" for g in order)
+    if len(order) == 1:
+        return f"1 branch: {means}"
+    shares = {len(g) for g in order}
+    share = f"1/{len(order)} each" if len(shares) == 1 else ", ".join(f"{len(g)}/{n}" for g in order)
+    return f"{len(order)} branches: {means}, {share}"
+
+
 def summary_line(df: pd.DataFrame, task: str, agent: str, last: int, paper_column: str | None) -> str:
-    """``<agent> on <task>: mean return over the last N episodes = ...`` with Table 2's value beside it."""
+    """``<agent> on <task>: mean return over the last N episodes = ...`` with Table 2's value and the
+    rule's branches beside it."""
     ours = float(per_trial_means(df, last)["mean_return"].mean())
     line = f"{agent} on {task}: mean return over the last {last} episodes = {ours:.1f}"
     if paper_column:
         paper = TABLE2.get(task, {}).get(paper_column)
         if paper is not None:
             line += f"   (paper, Table 2 {paper_column}: {paper:g})"
+    if not agent.startswith("sarsa"):
+        line += f"   [{branch_summary(df, last)}]"
     return line

@@ -3,7 +3,12 @@ generation 0 and the best found.
 
 Training: ``evolution.trials`` independent evolutionary trials of ``evolution.generations`` generations
 each. **Fitness is maximised**: it is the mean return over the last ``task.fitness.last`` episodes of
-``task.fitness.trials`` RL trials of ``task.fitness.episodes`` episodes (Section 3.5). A whole
+``task.fitness.trials`` RL trials of ``task.fitness.episodes`` episodes (Section 3.5), or with
+``task.fitness.mode=expected`` its exact expectation over the tie-break branches (then
+``task.fitness.trials`` is only the sample size for the probability mass past
+``task.fitness.max_branches`` enumerated branches). ``evolution.parquet``'s ``branches_mean`` is the
+mean number of distinct branches per evaluated rule in the generation (among its fitness trials, or
+enumerated), ``branches_capped`` the evaluations whose branch tree was cut. A whole
 population is evaluated in one call of the population kernel (all cores), or split over a Ray cluster
 (``evaluation.backend=ray``) with identical results.
 
@@ -35,8 +40,9 @@ from ..io import load_checkpoint, save_checkpoint, save_rule, with_run, write_pa
 from ..optim import CMACoSyNe, CoSyNe
 from ..progress import Progress
 from ..rng import stream_seed
+from ..branches import expected_returns
 from ..simulate import Simulator
-from .common import Job, Result, rule_settings, run_test_phase, summary_line, test_spec
+from .common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe}
 #: The config nodes that shape training: a checkpoint resumes only under the same values.
@@ -53,13 +59,27 @@ def make_optimizer(ocfg: DictConfig, n_weights: int, rng: np.random.Generator):
 
 
 class LocalBackend:
-    """Evaluate a population in one call of the population kernel (numba ``prange`` over all cores)."""
+    """Evaluate a population in one call of the population kernel (numba ``prange`` over all cores).
+
+    ``__call__`` returns the returns ``[P, T, E]`` and each rule's number of distinct tie-break
+    branches; ``expected`` the exact expectation over the branches (:mod:`plasticrl.branches`).
+    """
 
     def __init__(self, sim: Simulator):
         self.sim = sim
 
     def __call__(self, X, n_trials, n_episodes, seed):
-        return self.sim.run(X, n_trials, n_episodes, seed).returns
+        ro = self.sim.run(X, n_trials, n_episodes, seed)
+        return ro.returns, ro.branches
+
+    def expected(self, X, n_episodes, seed, max_branches, fallback_trials):
+        return _expected_chunk(self.sim, X, n_episodes, seed, 0, max_branches, fallback_trials)
+
+
+def _expected_chunk(sim, X, n_episodes, seed, first_rule, max_branches, fallback_trials):
+    ex = expected_returns(sim, X, n_episodes, seed, first_rule=first_rule, max_branches=max_branches,
+                          fallback_trials=fallback_trials)
+    return ex.returns, ex.branches, ex.capped
 
 
 class RayBackend:
@@ -76,16 +96,25 @@ class RayBackend:
         self.chunks = int(chunks or max(1, int(ray.cluster_resources().get("CPU", 1))))
         self.sim_ref = ray.put(sim)
         self.remote = ray.remote(_ray_chunk)
+        self.remote_expected = ray.remote(_expected_chunk)
+
+    def _bounds(self, n):
+        b = np.linspace(0, n, min(self.chunks, n) + 1).astype(int)
+        return [(int(x), int(y)) for x, y in zip(b[:-1], b[1:]) if y > x]
 
     def __call__(self, X, n_trials, n_episodes, seed):
-        bounds = np.linspace(0, X.shape[0], min(self.chunks, X.shape[0]) + 1).astype(int)
-        futures = [self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, int(a))
-                   for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-        return np.concatenate(self.ray.get(futures), axis=0)
+        parts = self.ray.get([self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, a) for a, b in self._bounds(X.shape[0])])
+        return np.concatenate([p[0] for p in parts], axis=0), np.concatenate([p[1] for p in parts])
+
+    def expected(self, X, n_episodes, seed, max_branches, fallback_trials):
+        parts = self.ray.get([self.remote_expected.remote(self.sim_ref, X[a:b], n_episodes, seed, a, max_branches, fallback_trials)
+                              for a, b in self._bounds(X.shape[0])])
+        return tuple(np.concatenate([p[f] for p in parts], axis=0) for f in range(3))
 
 
 def _ray_chunk(sim, X, n_trials, n_episodes, seed, first_rule):
-    return sim.run(X, n_trials, n_episodes, seed, first_rule=first_rule).returns
+    ro = sim.run(X, n_trials, n_episodes, seed, first_rule=first_rule)
+    return ro.returns, ro.branches
 
 
 def make_backend(cfg: DictConfig, sim: Simulator):
@@ -96,22 +125,50 @@ def make_backend(cfg: DictConfig, sim: Simulator):
     return RayBackend(sim, cfg.ray.address, cfg.ray.chunks)
 
 
-class Fitness:
-    """Section 3.5's fitness of a batch of rules; every call draws fresh, numbered random streams."""
+FITNESS_MODES = ("sampled", "expected")
 
-    def __init__(self, evaluate, trials: int, episodes: int, last: int, seed: int, trial: int):
+
+class Fitness:
+    """Section 3.5's fitness of a batch of rules; every call draws fresh, numbered random streams.
+
+    ``mode="sampled"`` (the paper's): the mean return over the last ``last`` episodes of ``trials``
+    independent RL trials. ``mode="expected"``: its exact expectation over the tie-break branches
+    (enumerated up to ``max_branches`` leaves; past that the rest of the probability mass is estimated
+    from ``trials`` sampled trials, counted in :attr:`capped`). :attr:`branches` / :attr:`rules` sum the
+    distinct branches per evaluated rule since the last :meth:`take_counts`.
+    """
+
+    def __init__(self, evaluate, trials: int, episodes: int, last: int, seed: int, trial: int, mode: str = "sampled",
+                 max_branches: int = 64):
         self.evaluate, self.trials, self.episodes, self.last = evaluate, trials, episodes, last
-        self.seed, self.trial = seed, trial
+        self.seed, self.trial, self.mode, self.max_branches = seed, trial, mode, max_branches
         self.calls = 0
         self.kernel_s = 0.0
+        self.branches = self.rules = self.capped = 0
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         seed = int(stream_seed(np.uint64(self.seed), 1_000_003 + self.trial, self.calls))
         self.calls += 1
         t0 = time.perf_counter()
-        R = self.evaluate(np.ascontiguousarray(X, dtype=np.float64), self.trials, self.episodes, seed)
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        if self.mode == "expected":
+            R, branches, capped = self.evaluate.expected(X, self.episodes, seed, self.max_branches, self.trials)
+            self.capped += int(np.sum(capped))
+            f = R[:, -self.last:].mean(axis=1)
+        else:
+            R, branches = self.evaluate(X, self.trials, self.episodes, seed)
+            f = R[:, :, -self.last:].mean(axis=(1, 2))
         self.kernel_s += time.perf_counter() - t0
-        return R[:, :, -self.last:].mean(axis=(1, 2))
+        if branches is not None:
+            self.branches += int(np.sum(branches))
+            self.rules += int(len(branches))
+        return f
+
+    def take_counts(self) -> tuple[float, int]:
+        """``(mean distinct branches per evaluated rule, capped evaluations)`` since the last call."""
+        out = (self.branches / self.rules if self.rules else float("nan"), self.capped)
+        self.branches = self.rules = self.capped = 0
+        return out
 
 
 def config_hash(cfg: DictConfig) -> str:
@@ -148,13 +205,16 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     f_episodes = config_int(cfg, "task.fitness.episodes")
     f_last = config_int(cfg, "task.fitness.last")
     require(f_last <= f_episodes, "task.fitness.last", f"must be <= task.fitness.episodes ({f_episodes}), got {f_last}")
+    f_mode = OmegaConf.select(cfg, "task.fitness.mode", default="sampled")
+    require(f_mode in FITNESS_MODES, "task.fitness.mode", f"must be one of {list(FITNESS_MODES)}, got {f_mode!r}")
+    f_cap = config_int(cfg, "task.fitness.max_branches") if f_mode == "expected" else 64
     make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
     seed = int(cfg.seed)
     chash = config_hash(cfg)
 
     def run(out: Path) -> Result:
-        sim = Simulator(task, rule)
+        sim = make_simulator(cfg, task, rule)
         backend = make_backend(cfg, sim)
         ckpt_path = out / CHECKPOINT
         state = _resume(out, chash)
@@ -167,7 +227,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             opt = make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng([seed, k]))
             if state["opt"] is not None:
                 opt.load_state_dict(state["opt"])
-            fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k)
+            fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k, f_mode, f_cap)
             fit.calls = state["calls"]
             while opt.generation < n_gen:
                 t0 = time.perf_counter()
@@ -177,9 +237,11 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 if g == 0:  # after one generation the hall of fame holds generation 0's best rule
                     state["gen0"].append((float(opt.best_f), opt.best_x.copy(), k))
                 wall = time.perf_counter() - t0
+                branches, capped = fit.take_counts()
                 state["rows"].append(dict(trial=k, generation=g, best=float(np.max(f)), mean=float(np.mean(f)),
                                           worst=float(np.min(f)), best_ever=float(opt.best_f),
-                                          evaluations=int(opt.evaluations - e0), wall_s=wall))
+                                          evaluations=int(opt.evaluations - e0), wall_s=wall,
+                                          branches_mean=branches, branches_capped=int(capped)))
                 state["opt"], state["calls"] = opt.state_dict(), fit.calls
                 save_checkpoint(ckpt_path, state, "evolution")
                 done = k * n_gen + opt.generation

@@ -22,9 +22,8 @@ from ..errors import require
 from ..io import load_rule, with_run, write_parquet
 from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from ..sarsa import SarsaSettings
-from ..simulate import Simulator
 from . import evolve
-from .common import Job, Result, TestSpec, rule_settings, run_test_phase, summary_line, test_spec
+from .common import Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 from .rule import paper_weights
 from .sarsa import sarsa_online
 
@@ -68,7 +67,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 lines += evolve_job.run(d).lines if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
             elif part == "paper":
                 if not (d / "online.parquet").exists():
-                    df = run_test_phase(Simulator(task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")
+                    df = run_test_phase(make_simulator(cfg, task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")
                     write_parquet(df, d / "online.parquet")
                     shutil.rmtree(d / ".partial", ignore_errors=True)
                 df = pd.read_parquet(d / "online.parquet")
@@ -83,7 +82,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 if not (d / "generalisation.parquet").exists():
                     w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)
                     gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress, spec.run)
-                    df = run_test_phase(Simulator(gen_task, rule), w, gspec, "rule_final", scratch=d / ".partial")
+                    df = run_test_phase(make_simulator(cfg, gen_task, rule), w, gspec, "rule_final", scratch=d / ".partial")
                     df["p"] = gen_task.level_of_episode(gen_episodes)[df["episode"].to_numpy()]
                     write_parquet(df, d / "generalisation.parquet")
                     shutil.rmtree(d / ".partial", ignore_errors=True)

@@ -11,8 +11,7 @@ from ..errors import ConfigError, require
 from ..io import load_rule, write_parquet
 from ..paper import TABLE4
 from ..rule import RuleSettings
-from ..simulate import Simulator
-from .common import Job, Result, rule_settings, run_test_phase, summary_line, test_spec
+from .common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 
 
 def paper_weights(task_name: str, rule: RuleSettings) -> np.ndarray:
@@ -39,7 +38,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     rule = rule_settings(cfg)
     weights, label = rule_weights(cfg, task, rule)
     spec = test_spec(cfg)
-    sim = Simulator(task, rule)
+    sim = make_simulator(cfg, task, rule)
 
     def run(out: Path) -> Result:
         df = run_test_phase(sim, weights, spec, label, scratch=out / ".partial")

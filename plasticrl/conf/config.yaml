@@ -30,6 +30,7 @@ evaluation:                  # the testing phase (Section 3.4; conf/evaluation_t
   episodes: 1000
   last: 200                  # Table 2 averages the last 200 episodes
   backend: local             # local (numba prange) | ray
+  memo: true                 # copy trials whose tie-break choices repeat a simulated branch (same numbers, less work)
   progress: true
 
 evolution:                   # the training phase (Section 3.5)

@@ -26,4 +26,4 @@ observation:
   half_range: [3.141592653589793, 3.141592653589793, 12.566370614359172, 28.274333882308138]
   partial: [theta1, theta2]
 schedule: null
-fitness: {trials: 1, episodes: 10, last: 3}
+fitness: {trials: 1, episodes: 10, last: 3, mode: sampled, max_branches: 64}

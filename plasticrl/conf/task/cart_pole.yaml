@@ -25,4 +25,4 @@ observation:
   half_range: [2.4, 2.0, 0.20943951023931953, 3.0]
   partial: [x, theta]
 schedule: null
-fitness: {trials: 5, episodes: 10, last: 3}
+fitness: {trials: 5, episodes: 10, last: 3, mode: sampled, max_branches: 64}

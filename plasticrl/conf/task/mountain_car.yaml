@@ -21,4 +21,7 @@ observation:               # policy/tile-coder input = (s - center) / half_range
   half_range: [0.9, 0.07]
   partial: [position]
 schedule: null
-fitness: {trials: 1, episodes: 10, last: 3}        # Section 3.5
+# fitness.mode: sampled (Section 3.5: `trials` independent RL trials) | expected (the exact expectation over the
+# tie-break branches, enumerated up to `max_branches` leaves; past the cap the rest of the probability mass is
+# estimated from `trials` sampled trials; a departure from Section 3.5, see docs/semantics.md)
+fitness: {trials: 1, episodes: 10, last: 3, mode: sampled, max_branches: 64}        # Section 3.5; mode, max_branches: see above

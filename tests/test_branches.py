@@ -1,0 +1,123 @@
+"""Branch-exact trials: memoised trials give the very numbers of simulating every trial, and the expected
+fitness equals a brute-force weighted mean over the tie-break tree, enumerated independently."""
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+import plasticrl.reference as reference
+from plasticrl.branches import expected_returns
+from plasticrl.paper import TABLE4
+from plasticrl.rule import RuleSettings, rule_size
+from plasticrl.simulate import Simulator
+
+from .conftest import make_task
+
+GRID = [  # task, observability, rule settings: every task, form, output layer, both observabilities
+    ("mountain_car", "partial", RuleSettings()),
+    ("mountain_car", "full", RuleSettings(form=2, output="onehot")),
+    ("acrobot", "partial", RuleSettings(output="winner")),
+    ("acrobot", "full", RuleSettings(form=1, window=2)),
+    ("cart_pole", "partial", RuleSettings(output="onehot", state_reset="episode")),
+    ("ns_mountain_car", "partial", RuleSettings(order_major="input")),
+    ("mountain_car_vp", "full", RuleSettings(form=2, recurrent_pre="current")),
+]
+
+
+def _rules(rule, task_name, n=4):
+    W = np.random.default_rng(3).uniform(-1, 1, (n, rule_size(rule.form, rule.window)))
+    if rule.form == 3 and task_name in TABLE4:
+        W[0] = TABLE4[task_name]
+    return W
+
+
+@pytest.mark.parametrize("name, obs, rule", GRID)
+def test_memo_gives_the_same_tables_as_simulating_every_trial(name, obs, rule):
+    task = make_task(name, obs, "task.max_steps=300")
+    W = _rules(rule, name)
+    on = Simulator(task, rule, memo=True).run(W, 12, 6, seed=21)
+    off = Simulator(task, rule, memo=False).run(W, 12, 6, seed=21)
+    for a, b in zip(on[:3], off[:3]):
+        assert a.tobytes() == b.tobytes()
+    np.testing.assert_array_equal(on.branches, off.branches)
+    assert on.simulated < off.simulated == 12 * 4  # copies did happen
+
+
+def test_a_rule_with_later_ties_is_still_identical_and_is_counted_right():
+    # a random acrobot rule whose trials meet ties late: every trial its own branch
+    task = make_task("acrobot", "partial", "task.max_steps=500")
+    W = np.random.default_rng(1).uniform(-1, 1, (5, 6))[1:2]
+    on = Simulator(task, memo=True).run(W, 30, 30, seed=3)
+    off = Simulator(task, memo=False).run(W, 30, 30, seed=3)
+    for a, b in zip(on[:3], off[:3]):
+        assert a.tobytes() == b.tobytes()
+    distinct = {off.returns[0, k].tobytes() + off.steps[0, k].tobytes() for k in range(30)}
+    assert on.branches[0] == off.branches[0] >= len(distinct) >= 20
+
+
+def test_memo_is_the_same_whatever_the_threads():
+    task = make_task("acrobot", "partial", "task.max_steps=300")
+    W = _rules(RuleSettings(), "acrobot", 5)
+    got = []
+    for n in (1, 2):
+        numba.set_num_threads(n)
+        got.append(Simulator(task).run(W, 9, 5, seed=2))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for a, b in zip(got[0][:4], got[1][:4]):
+        np.testing.assert_array_equal(a, b)
+
+
+def brute_force_expectation(task, rule, w, episodes):
+    """The tie-break tree walked depth first with the plain-Python reference trial, each tie's choice
+    forced: ``(sum over leaves of probability x returns, number of leaves)``."""
+    leaves = []
+
+    def walk(prefix):
+        met = []
+
+        def forced(rng, n):
+            c = prefix[len(met)] if len(met) < len(prefix) else 0
+            met.append((n, c))
+            return c
+
+        saved = reference._randint_kernel
+        reference._randint_kernel = forced
+        try:
+            r, _, _ = reference.reference_trial(task, rule, w, episodes, seed=0)
+        finally:
+            reference._randint_kernel = saved
+        leaves.append((math.prod(1.0 / n for n, _ in met), r))
+        for q in range(len(prefix), len(met)):
+            for c in range(1, met[q][0]):
+                walk([ch for _, ch in met[:q]] + [c])
+
+    walk([])
+    return sum(p * r for p, r in leaves), len(leaves)
+
+
+@pytest.mark.parametrize("name, rule, weights", [
+    ("mountain_car", RuleSettings(), "paper"),
+    ("acrobot", RuleSettings(), "paper"),
+    ("cart_pole", RuleSettings(output="onehot"), "random"),
+    ("acrobot", RuleSettings(form=2, output="winner"), "random"),
+])
+def test_expected_returns_equal_a_brute_force_weighted_mean(name, rule, weights):
+    task = make_task(name, "partial", "task.max_steps=120")
+    w = np.array(TABLE4[name]) if weights == "paper" else np.random.default_rng(8).uniform(-1, 1, rule_size(rule.form))
+    ours = expected_returns(Simulator(task, rule), w[None, :], 4, seed=0, max_branches=10_000)
+    want, n_leaves = brute_force_expectation(task, rule, w, 4)
+    assert not ours.capped[0] and ours.branches[0] == n_leaves > 1
+    np.testing.assert_allclose(ours.returns[0], want, rtol=1e-12, atol=1e-9)
+    assert math.isclose(sum(p for p, _, _ in ours.leaves[0]), 1.0, rel_tol=1e-12)
+
+
+def test_expected_returns_past_the_cap_say_so_and_stay_close():
+    task = make_task("acrobot", "partial", "task.max_steps=500")
+    W = np.random.default_rng(1).uniform(-1, 1, (5, 6))[1:2]  # the rule with later ties
+    sim = Simulator(task)
+    ex = expected_returns(sim, W, 30, seed=3, max_branches=8, fallback_trials=40)
+    assert ex.capped[0] and ex.branches[0] == 8
+    sampled = sim.run(W, 200, 30, seed=11).returns[0, :, -3:].mean()
+    assert abs(ex.returns[0, -3:].mean() - sampled) < 0.1 * abs(sampled)

@@ -19,7 +19,7 @@ import time
 
 from harness import ROOT
 
-SECTIONS = ("trial", "population", "sarsa", "evolution")
+SECTIONS = ("trial", "population", "memo", "sarsa", "evolution")
 
 
 def main(argv=None) -> int:

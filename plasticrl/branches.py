@@ -9,9 +9,9 @@ can be handed a *script* of choices for the first ties.
 * :func:`memo_plan` (``evaluation.memo=true``): a trial whose own stream draws, at every tie of an
   already simulated trial of the same rule, that trial's choices is not simulated: its rows are
   copied. Trials are simulated in waves (each wave one parallel kernel call); a wave takes, per rule,
-  one pending trial per distinct point where the pending trials leave the known branches, and fills
-  idle threads with further pending trials. Which trials are simulated depends on the thread count;
-  the numbers never do.
+  one pending trial per distinct point where the pending trials leave the known branches (the first
+  wave, with nothing known, also fills idle threads with further trials). Which trials are simulated
+  depends on the thread count; the numbers never do.
 * :func:`expected_returns` (``task.fitness.mode=expected``): the exact expectation over the tie-break
   distribution, by enumerating the branch tree with scripts. A tie among ``k`` outputs splits a branch
   into ``k`` children of probability ``1/k``; a branch's probability is the product over its ties.
@@ -68,6 +68,23 @@ def match_branch(stream, logs, n_logs, known):
     return -1, best_s, best_q, best_c
 
 
+@njit(cache=True)
+def match_all(st, pending, logs, n_logs, known_ptr, known_idx):
+    """:func:`match_branch` for every pending trial: ``out[i, k] = (match, s, q, c)``; rule ``i``'s known
+    trials are ``known_idx[known_ptr[i]:known_ptr[i + 1]]``."""
+    P, T = st.shape
+    out = np.full((P, T, 4), -1, dtype=np.int64)
+    for i in range(P):
+        known = known_idx[known_ptr[i]:known_ptr[i + 1]]
+        if known.shape[0] == 0:
+            continue
+        for k in range(T):
+            if pending[i, k]:
+                m, s, q, c = match_branch(st[i, k], logs, n_logs, known)
+                out[i, k, 0], out[i, k, 1], out[i, k, 2], out[i, k, 3] = m, s, q, c
+    return out
+
+
 def _concat(chunks):
     from .simulate import Jobs
 
@@ -105,26 +122,32 @@ def memo_plan(sim, W: np.ndarray, T: int, E: int, seed: int, first_trial: int, f
     chunks, n_done = [], 0
     logs = np.zeros((0, sim.max_ties, 3), dtype=np.int64)
     n_logs = np.zeros(0, dtype=np.int64)
+    wave = 0
     while any(pending):
+        mask = np.zeros((P, T), dtype=np.bool_)
+        for i in range(P):
+            mask[i, pending[i]] = True
+        ptr = np.cumsum([0] + [len(x) for x in known]).astype(np.int64)
+        idx = np.asarray([j for x in known for j in x], dtype=np.int64)
+        res = match_all(st, mask, logs, n_logs, ptr, idx)
         picks, spare = [], []
         for i in range(P):
             still, sigs = [], set()
-            ki = np.asarray(known[i], dtype=np.int64)
             for k in pending[i]:
-                sig = None
-                if ki.size:
-                    m, s, q, c = match_branch(st[i, k], logs, n_logs, ki)
-                    if m >= 0:
-                        source[i, k] = m
-                        continue
-                    sig = (s, q, c)
+                m, s_, q, c = res[i, k]
+                if m >= 0:
+                    source[i, k] = m
+                    continue
+                sig = (s_, q, c) if known[i] else None
                 still.append(k)
                 (spare if sig in sigs else picks).append((i, k))
                 sigs.add(sig)
             pending[i] = still
         if not picks:
             break
-        picks += spare[: max(0, threads - len(picks))]  # idle threads take further pending trials
+        if wave == 0:  # nothing known yet: idle threads take further trials (likely another branch)
+            picks += spare[: max(0, threads - len(picks))]
+        wave += 1
         rows = np.array([i for i, _ in picks], dtype=np.int64)
         ks = np.array([k for _, k in picks], dtype=np.int64)
         jobs = sim.run_jobs(W, rows, rows + first_rule, ks + first_trial, E, seed)

@@ -15,7 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 from .errors import ConfigError
 
 CONF_DIR = str(Path(__file__).resolve().parent / "conf")
-GROUPS = ("task", "agent", "optimizer", "rule", "experiment")
+GROUPS = ("task", "agent", "optimizer", "rule", "experiment", "reading")
 
 
 

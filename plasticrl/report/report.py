@@ -204,8 +204,12 @@ def task_summaries(t2: pd.DataFrame, tolerance: float = MATCH_TOLERANCE) -> list
             if math.isnan(p):
                 continue
             verdict = "significant" if p < paper.PAPER_P_BOUND else "not significant"
+            ours, theirs = float(row.get("rule_final", math.nan)), float(row.get(sarsa, math.nan))
+            direction = ("ours better" if ours > theirs else "ours worse" if ours < theirs else "no difference") \
+                if not (math.isnan(ours) or math.isnan(theirs)) else "direction unknown"
             parts.append(
-                f"Rule (Gen 100) vs {paper.agent_label(sarsa)}: U = {format_u(row[f'U_vs_{sarsa}'])}, "
+                f"Rule (Gen 100) vs {paper.agent_label(sarsa)}: {direction} ({format_number(ours, compact=True)} vs "
+                f"{format_number(theirs, compact=True)}), U = {format_u(row[f'U_vs_{sarsa}'])}, "
                 f"p {_p_relation(p)} ({verdict} at the paper's p < {paper.PAPER_P_BOUND:g})."
             )
         paragraphs.append(" ".join(parts))

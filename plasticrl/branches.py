@@ -86,9 +86,9 @@ def match_all(st, pending, logs, n_logs, known_ptr, known_idx):
 
 
 def _concat(chunks):
-    from .simulate import Jobs
-
-    return Jobs(*(np.concatenate([getattr(c, f) for c in chunks], axis=0) for f in Jobs._fields))
+    """The rows of several :class:`plasticrl.simulate.Jobs` as one (the same tuple type)."""
+    kind = type(chunks[0])
+    return kind(*(np.concatenate([getattr(c, f) for c in chunks], axis=0) for f in kind._fields))
 
 
 def distinct_branches(jobs, rows) -> int:

@@ -20,6 +20,8 @@ AGENTS = {
     "evolve": "plasticrl.agents.evolve",
     "sarsa": "plasticrl.agents.sarsa",
     "reproduce": "plasticrl.agents.reproduce",
+    "transfer": "plasticrl.agents.transfer",
+    "general": "plasticrl.agents.general",
 }
 
 

@@ -181,7 +181,7 @@ def config_hash(cfg: DictConfig) -> str:
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def _resume(out: Path, chash: str) -> dict:
+def resume_state(out: Path, chash: str) -> dict:
     """The checkpoint state in ``out``, or a fresh one; refuses what is not ours or not this run's."""
     fresh = {"hash": chash, "trial": 0, "opt": None, "calls": 0, "rows": [], "gen0": [], "best": []}
     if (out / "checkpoint.pkl").exists():  # an old or foreign format: never read
@@ -217,7 +217,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         sim = make_simulator(cfg, task, rule)
         backend = make_backend(cfg, sim)
         ckpt_path = out / CHECKPOINT
-        state = _resume(out, chash)
+        state = resume_state(out, chash)
         lines = []
         t_start, kernel_s = time.perf_counter(), 0.0
         total = n_evo * n_gen

@@ -53,13 +53,13 @@ def figure1_size_px(n_rows: int) -> tuple[int, int]:
 # --------------------------------------------------------------------------- helpers
 
 
-def _new_figure(size_in) -> Figure:
+def new_figure(size_in) -> Figure:
     fig = Figure(figsize=size_in, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
 
-def _save(fig: Figure, path) -> Path:
+def save_figure(fig: Figure, path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI, format="png")
@@ -149,7 +149,7 @@ def _task_rows(online_df: pd.DataFrame | None, task: str | None, key: str) -> pd
 
 def _ns_figure(online_df, p_per_episode, path, max_episodes, title, label_fontsize) -> Path:
     p = _schedule_array(p_per_episode)
-    fig = _new_figure(FIGURE2_SIZE_IN)
+    fig = new_figure(FIGURE2_SIZE_IN)
     ax = fig.add_subplot()
     shown = online_df if max_episodes is None else online_df[online_df["episode"] < max_episodes]
     n = int(shown["episode"].max()) + 1 if not shown.empty else (p.size if p is not None else 0)
@@ -162,7 +162,7 @@ def _ns_figure(online_df, p_per_episode, path, max_episodes, title, label_fontsi
         ax.set_xlim(-0.5, n - 0.5)
         ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
     ax.set_title(title, fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # --------------------------------------------------------------------------- figures
@@ -185,7 +185,7 @@ def figure1(evolution_df: pd.DataFrame | None, online_df: pd.DataFrame | None, p
     if not tasks:
         raise ConfigError("figure1", "no evolution or online rows to plot")
 
-    fig = _new_figure((FIGURE1_WIDTH_IN, FIGURE1_ROW_HEIGHT_IN * len(tasks)))
+    fig = new_figure((FIGURE1_WIDTH_IN, FIGURE1_ROW_HEIGHT_IN * len(tasks)))
     axes = fig.subplots(len(tasks), 2, squeeze=False)
     empty = pd.DataFrame(columns=list(ONLINE_COLUMNS) + ["generation", "best"])
     for row, task in enumerate(tasks):
@@ -198,7 +198,7 @@ def figure1(evolution_df: pd.DataFrame | None, online_df: pd.DataFrame | None, p
         right.set_title(f"{paper.task_label(task)}: online", fontsize=9)
         if row == 0 and not onl.empty:
             right.legend(fontsize=7, loc="lower right", framealpha=0.9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure2a(online_df: pd.DataFrame, p_per_episode, path, *, task: str | None = "ns_mountain_car") -> Path:

@@ -6,7 +6,7 @@
 set -u
 cd "$(dirname "$0")/../../.."
 PL=${PL:-.venv/bin/plasticrl}
-for seeds in "0 1 2" "3 4"; do  # three seeds of every cell first, then the other two
+for seeds in 0 1 2 3 4; do  # one seed of every cell, then the next
  for task in mountain_car acrobot; do
   for mode in sampled expected; do
     for seed in $seeds; do

@@ -19,7 +19,7 @@ import time
 
 from harness import ROOT
 
-SECTIONS = ("trial", "population", "memo", "sarsa", "evolution")
+SECTIONS = ("trial", "population", "memo", "sync", "sarsa", "evolution")
 
 
 def main(argv=None) -> int:

@@ -137,7 +137,10 @@ STEPS = {"mountain_car": (mc_step, _mc), "acrobot": (acrobot_step, _ac), "cart_p
 
 
 def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
-    """One RL trial in plain Python; returns ``(returns[E], steps[E], final policy weights)``."""
+    """One RL trial in plain Python; returns ``(returns[E], steps[E], final policy weights)``.
+    ``rule.update=sync`` goes to :func:`reference_sync_trial`."""
+    if rule.update == "sync":
+        return reference_sync_trial(task, rule, w, n_episodes, seed, individual, trial)
     step, module = STEPS[task.family]
     d, n = task.obs_dim, task.n_actions
     n_in = d + 1 + n
@@ -205,6 +208,88 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
                 x = float(np.dot(w[:-2], inputs)) + w[-2] + w[-1] * y
                 y = 8 * x / (1 + abs(x))
                 W[j, k] += y
+            if done or t >= task.max_steps:
+                break
+            u = un
+        o_prev = out
+        rets[ep], steps[ep] = total, t
+    return rets, steps, W
+
+
+def reference_sync_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
+    """One RL trial with a *synchronous* rule (``rule.update=sync``), in plain Python, written from the
+    definition: at each step every synapse ``(j, k)`` computes its change from the same snapshot of the
+    weights (``theta_t``), the same pre/post, and its *own* previous output ``Y[j, k]`` as the recurrent
+    input; only then are all changes applied. No synapse order appears. ``rule.state_reset``:
+    ``synapse`` = no recurrent input, ``episode`` = ``Y = 0`` at each episode start, ``trial`` = once.
+    Returns ``(returns[E], steps[E], final policy weights)``."""
+    step, module = STEPS[task.family]
+    d, n = task.obs_dim, task.n_actions
+    n_in = d + 1 + n
+    W = np.full((n, n_in), rule.init_weight)
+    synapses = [(j, k) for j in range(n) for k in range(n_in)]
+    recurrent = rule.state_reset in ("episode", "trial")
+    m = rule.window
+    rng = np.array([stream_seed(np.uint64(seed), individual, trial)], dtype=np.uint64)
+    obs = lambda s: (s[task.obs_idx] - task.obs_center[task.obs_idx]) / task.obs_half[task.obs_idx]  # noqa: E731
+    w = np.asarray(w, dtype=float)
+    squash = lambda x: 8 * x / (1 + abs(x))  # noqa: E731
+    rets, steps = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
+    o_prev = np.zeros(n)
+    Y = {syn: 0.0 for syn in synapses}
+    for ep in range(n_episodes):
+        p = _named(module, task.levels[(ep // task.block) % task.levels.shape[0]])
+        s = reset_state(task, p)
+        if rule.reset_policy_state:
+            o_prev = np.zeros(n)
+        if rule.state_reset == "episode":
+            Y = {syn: 0.0 for syn in synapses}
+        hist = {syn: {"pre": [0.0] * m, "post": [0.0] * m, "theta": [0.0] * m} for syn in synapses}
+        r_hist = [0.0] * m
+        u = np.concatenate([obs(s), [1.0], o_prev])
+        total, t = 0.0, 0
+        while True:
+            net = W @ u
+            out = np.tanh(net)
+            v = net if rule.argmax == "net" else out
+            ties = np.flatnonzero(v == v.max())
+            a = int(ties[0]) if len(ties) == 1 else int(ties[_randint_kernel(rng, len(ties))])
+            out = _output_layer(out, a, rule.output)
+            r, done = step(s, a, p)
+            total += r
+            t += 1
+            rs = r / task.reward_scale
+            un = np.concatenate([obs(s), [1.0], out])
+            pre = u.copy()
+            if rule.recurrent_pre == "current":
+                pre[d + 1:] = out
+            if rule.form != 3:
+                net_n = W @ un
+                out_n = np.tanh(net_n)
+                out_n = _output_layer(out_n, int(np.argmax(net_n if rule.argmax == "net" else out_n)), rule.output)
+                pre_n = un.copy()
+                if rule.recurrent_pre == "current":
+                    pre_n[d + 1:] = out_n
+            theta = W.copy()  # theta_t: what every synapse reads
+            r_hist = [rs] + r_hist[:-1]
+            change = {}
+            for j, k in synapses:
+                if rule.form == 3:
+                    inputs = [pre[k], out[j], theta[j, k], rs]
+                elif rule.form == 2:
+                    inputs = [pre_n[k], out_n[j], pre[k], out[j], theta[j, k], rs]
+                else:
+                    h = hist[(j, k)]
+                    h["pre"] = [pre[k]] + h["pre"][:-1]
+                    h["post"] = [out[j]] + h["post"][:-1]
+                    h["theta"] = [theta[j, k]] + h["theta"][:-1]
+                    inputs = [pre_n[k], *h["pre"], out_n[j], *h["post"], *h["theta"], *r_hist]
+                x = float(np.dot(w[:-2], inputs)) + w[-2] + w[-1] * (Y[(j, k)] if recurrent else 0.0)
+                change[(j, k)] = squash(x)
+            for j, k in synapses:
+                W[j, k] = theta[j, k] + change[(j, k)]
+                if recurrent:
+                    Y[(j, k)] = change[(j, k)]
             if done or t >= task.max_steps:
                 break
             u = un

@@ -22,8 +22,20 @@ layer's activation ``o_t(j)`` of the synapse's output neuron (``policy.output``)
 
 The rule's recurrent state ``y`` is reset (``rule.state_reset``) before every synapse, at every step
 (default), at every episode or once a trial.
+
+Synchronous rules (``rule.update=sync``, Section 5's z^-n; docs/sync.md). Every synapse keeps its own
+rule state ``Y[j, k]``: the recurrent input of synapse ``(j, k)`` at step ``t`` is the rule's output for
+the same synapse at step ``t - 1`` (a delay of ``n`` internal time steps, ``n`` = the number of synapses),
+and every synapse reads the same pre-update values (``theta_t``, pre, post), so the order of the synapses
+means nothing and the sweep is a dense, vectorisable loop over ``W`` in memory order (:func:`sync_eq3`,
+:func:`sync_eq2`, :func:`sync_eq1`). ``rule.state_reset`` under sync: ``synapse`` = no recurrent
+connection (the state is never read; the same rule as ``async`` with ``synapse``), ``episode`` = every
+``Y`` set to 0 at each episode start, ``trial`` = 0 once, at the trial's start; ``step`` is refused (the
+state is read one step after it is written, so a reset every step would zero it before every read:
+that is ``synapse``, and accepting it would make the default ``step`` silently drop the recurrence).
 """
 
+import warnings
 from dataclasses import dataclass
 
 from numba import njit
@@ -35,6 +47,14 @@ RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}
 PRE_INPUT, PRE_CURRENT = 0, 1
 PRE_NAMES = {"input": PRE_INPUT, "current": PRE_CURRENT}
+UPDATE_ASYNC, UPDATE_SYNC = 0, 1
+UPDATE_NAMES = {"async": UPDATE_ASYNC, "sync": UPDATE_SYNC}
+#: What each ``rule.state_reset`` means under ``rule.update=sync`` (absent: refused, see the module doc).
+SYNC_RESETS = {"synapse": "no recurrent connection", "episode": "every synapse's state 0 at each episode start",
+               "trial": "every synapse's state 0 once, at the trial's start"}
+SYNC_TANH_WARNING = ("rule.update=sync with policy.output=tanh: every policy weight starts at 1.0, so the outputs tie at "
+                     "the first step and a synchronous rule keeps the rows identical forever (every action a coin flip); "
+                     "add policy.output=onehot (or winner)")
 
 
 def rule_input_names(form: int, window: int = 1) -> list[str]:
@@ -74,6 +94,7 @@ class RuleSettings:
     reset_policy_state: bool = True  # o_{t-1} := 0 at each episode start
     output: str = "tanh"  # tanh | winner | onehot: the output layer's activation after the action is chosen
     init_weight: float = 1.0
+    update: str = "async"  # async (the paper's ordered asynchronous update) | sync (z^-n: per-synapse state, order-free)
 
     def __post_init__(self):
         require(self.form in (1, 2, 3), "rule.form", f"must be 1, 2 or 3 (Eq. 1/2/3), got {self.form!r}")
@@ -84,6 +105,14 @@ class RuleSettings:
         require(self.order_major in ("output", "input"), "policy.order", f"must be 'output' or 'input', got {self.order_major!r}")
         require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
         require(self.output in OUTPUT_NAMES, "policy.output", f"must be one of {list(OUTPUT_NAMES)}, got {self.output!r}")
+        require(self.update in UPDATE_NAMES, "rule.update", f"must be one of {list(UPDATE_NAMES)}, got {self.update!r}")
+        if self.update == "sync":
+            require(self.state_reset in SYNC_RESETS, "rule.state_reset",
+                    f"{self.state_reset!r} means nothing under rule.update=sync (a synapse's state is read one step after it is "
+                    f"written, so a reset every step zeroes it before every read); use synapse (no recurrent connection), "
+                    f"episode or trial")
+            if self.output == "tanh":
+                warnings.warn(SYNC_TANH_WARNING, UserWarning, stacklevel=3)
 
     @property
     def n_weights(self) -> int:
@@ -190,3 +219,116 @@ def sweep_eq1(Wf, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, y, rese
         y = squash(x)
         Wf[j * n_in + k] += y
     return y
+
+
+@njit(cache=True, error_model="numpy")
+def sync_eq3(W, Y, pre, post, r, w, recur):
+    """Eq. 3, synchronous: every synapse ``W[j, k]`` at once from the same pre-update values.
+
+    ``y[j, k] = squash(w0 pre[k] + w1 post[j] + w2 W[j, k] + w3 r + w4 + w5 Y[j, k])``, then
+    ``W[j, k] += y`` and ``Y[j, k] = y`` (its own output, read at the next step). ``recur=False``: no
+    recurrent connection (``Y`` is neither read nor written; the term is ``w5 * 0``, as the async sweep's
+    with a reset before every synapse). In place is exact: each synapse reads only its own ``theta``.
+    A dense loop in memory order, no gather, no loop-carried dependence: LLVM vectorises the inner loop.
+    """
+    n_out, n_in = W.shape
+    w0, w1, w2, w3, w4, w5 = w[0], w[1], w[2], w[3], w[4], w[5]
+    c = w3 * r + w4
+    if recur:
+        for j in range(n_out):
+            p = w1 * post[j]
+            for k in range(n_in):
+                y = squash(w0 * pre[k] + p + w2 * W[j, k] + c + w5 * Y[j, k])
+                Y[j, k] = y
+                W[j, k] += y
+    else:
+        z = w5 * 0.0
+        for j in range(n_out):
+            p = w1 * post[j]
+            for k in range(n_in):
+                W[j, k] += squash(w0 * pre[k] + p + w2 * W[j, k] + c + z)
+
+
+@njit(cache=True, error_model="numpy")
+def sync_eq2(W, Y, pre_n, post_n, pre, post, r, w, recur):
+    """Eq. 2, synchronous (see :func:`sync_eq3`); the inputs in Eq. 2's weight order."""
+    n_out, n_in = W.shape
+    w0, w1, w2, w3, w4, w7 = w[0], w[1], w[2], w[3], w[4], w[7]
+    c = w[5] * r + w[6]
+    if recur:
+        for j in range(n_out):
+            pn = w1 * post_n[j]
+            p = w3 * post[j]
+            for k in range(n_in):
+                y = squash(w0 * pre_n[k] + pn + w2 * pre[k] + p + w4 * W[j, k] + c + w7 * Y[j, k])
+                Y[j, k] = y
+                W[j, k] += y
+    else:
+        z = w7 * 0.0
+        for j in range(n_out):
+            pn = w1 * post_n[j]
+            p = w3 * post[j]
+            for k in range(n_in):
+                W[j, k] += squash(w0 * pre_n[k] + pn + w2 * pre[k] + p + w4 * W[j, k] + c + z)
+
+
+@njit(cache=True, error_model="numpy")
+def sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, r):
+    """Eq. 1's moving windows for the synchronous sweep, lag-major: ``Gpre[l, k]``, ``Gpost[l, j]``,
+    ``Gtheta[l, j, k]`` and ``Hr[l]`` hold time ``t - l`` (``Hr``: ``r_{t+1-l}``); shifts by one and puts
+    time ``t`` (``theta_t`` = ``W`` before this step's update) in front."""
+    m = Hr.shape[0]
+    n_out, n_in = W.shape
+    for l in range(m - 1, 0, -1):
+        for k in range(n_in):
+            Gpre[l, k] = Gpre[l - 1, k]
+        for j in range(n_out):
+            Gpost[l, j] = Gpost[l - 1, j]
+            for k in range(n_in):
+                Gtheta[l, j, k] = Gtheta[l - 1, j, k]
+        Hr[l] = Hr[l - 1]
+    for k in range(n_in):
+        Gpre[0, k] = pre[k]
+    for j in range(n_out):
+        Gpost[0, j] = post[j]
+        for k in range(n_in):
+            Gtheta[0, j, k] = W[j, k]
+    Hr[0] = r
+
+
+@njit(cache=True, error_model="numpy")
+def sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur):
+    """Eq. 1 with window ``m = Hr.shape[0]``, synchronous (see :func:`sync_eq3`); histories
+    (:func:`sync_push_history`) already hold time ``t``. ``X[n_in]`` is scratch: one row of net inputs,
+    built lag by lag so that every inner loop runs over ``k`` (contiguous)."""
+    m = Hr.shape[0]
+    n_out, n_in = W.shape
+    rterm = 0.0
+    for l in range(m):
+        rterm += w[3 * m + 2 + l] * Hr[l]
+    c = rterm + w[4 * m + 2]
+    wy = w[4 * m + 3]
+    w0, wpn = w[0], w[m + 1]
+    z = wy * 0.0
+    for j in range(n_out):
+        pn = wpn * post_n[j]
+        if recur:
+            for k in range(n_in):
+                X[k] = w0 * pre_n[k] + pn + c + wy * Y[j, k]
+        else:
+            for k in range(n_in):
+                X[k] = w0 * pre_n[k] + pn + c + z
+        for l in range(m):
+            a = w[1 + l]
+            b = w[m + 2 + l] * Gpost[l, j]
+            g = w[2 * m + 2 + l]
+            for k in range(n_in):
+                X[k] += a * Gpre[l, k] + b + g * Gtheta[l, j, k]
+        if recur:
+            for k in range(n_in):
+                y = squash(X[k])
+                Y[j, k] = y
+                W[j, k] += y
+        else:
+            for k in range(n_in):
+                W[j, k] += squash(X[k])

@@ -53,6 +53,10 @@ from .rule import (
 __all__ = ["Jobs", "KernelSpec", "RuleParams", "Rollout", "RuleSettings", "Simulator", "population_kernel"]
 
 
+#: evaluation.kernel: the trial kernels (lanes and scalar give byte-identical numbers)
+KERNELS = ("lanes", "scalar", "lanes_fast")
+
+
 class RuleParams(NamedTuple):
     """What a trial kernel reads of the rule settings (besides the compile-time :class:`KernelSpec`)."""
 
@@ -274,12 +278,19 @@ class Simulator:
     tie of an already simulated trial of the same rule is identical to it, step for step, and is
     copied instead of simulated (:mod:`plasticrl.branches`); the numbers are the same either way.
     ``max_ties``: the ties a trial's log keeps (a trial with more is always simulated).
+    ``kernel`` (``evaluation.kernel``): ``lanes`` (default: trials side by side in SIMD lanes,
+    :mod:`plasticrl.lanes`, byte-identical to ``scalar``), ``scalar`` (one trial per thread at a time), or
+    ``lanes_fast`` (vectorised tanh/cos/sin approximations: deterministic, not identical). A synchronous
+    rule always runs on the scalar kernel, which vectorises it across synapses instead.
     """
 
-    def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64):
+    def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64,
+                 kernel: str = "lanes"):
+        require(kernel in KERNELS, "evaluation.kernel", f"must be one of {list(KERNELS)}, got {kernel!r}")
         self.task = task
         self.rule = rule
         self.memo = bool(memo)
+        self.kernel = kernel
         self.max_ties = int(max_ties)
         order = synapse_order(task.obs_dim, task.n_actions, rule.order_major, rule.bias_position)
         n_in = task.obs_dim + 1 + task.n_actions
@@ -309,11 +320,18 @@ class Simulator:
         out = Jobs(np.zeros((J, n_episodes)), np.zeros((J, n_episodes), dtype=np.int64), np.zeros((J, self.n_synapses)),
                    np.zeros((J, self.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
         if J:
-            population_kernel(self.spec)(
+            self._kernel()(
                 self.task_params, self.rule_params, W, as_i64(job_row), as_i64(job_rule), as_i64(job_trial), int(n_episodes),
                 np.uint64(int(seed) % 2**64), as_i64(scripts), as_i64(n_scripts), *out,
             )
         return out
+
+    def _kernel(self):
+        if self.kernel == "scalar" or self.spec.update != UPDATE_ASYNC:
+            return population_kernel(self.spec)
+        from .lanes import lanes_kernel
+
+        return lanes_kernel(self.spec, fast=self.kernel == "lanes_fast")
 
     def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
             first_rule: int = 0, memo: bool | None = None) -> Rollout:

@@ -69,7 +69,7 @@ class TestSpec:
 
 #: Keys that never change a run's numbers (display, parallelism, where results go): left out of run_id.
 NOT_SHAPING = ("hydra", "threads", "ray")
-NOT_SHAPING_EVALUATION = ("progress", "backend")
+NOT_SHAPING_EVALUATION = ("progress", "backend", "memo")  # and "kernel" unless lanes_fast (approximate)
 
 
 def run_id(cfg: DictConfig) -> str:
@@ -80,6 +80,8 @@ def run_id(cfg: DictConfig) -> str:
         body.pop(key, None)
     for key in NOT_SHAPING_EVALUATION:
         body.get("evaluation", {}).pop(key, None)
+    if body.get("evaluation", {}).get("kernel") != "lanes_fast":
+        body.get("evaluation", {}).pop("kernel", None)
     return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
@@ -95,11 +97,12 @@ test_spec.__test__ = False
 
 
 def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None) -> Simulator:
-    """The simulator of a job: ``cfg``'s rule and reading on ``task``, branch memoisation per ``evaluation.memo``."""
+    """The simulator of a job: ``cfg``'s rule and reading on ``task``, branch memoisation per
+    ``evaluation.memo``, the trial kernel per ``evaluation.kernel``."""
     memo = OmegaConf.select(cfg, "evaluation.memo", default=True)
     if not isinstance(memo, bool):
         raise ConfigError("evaluation.memo", f"must be true or false, got {memo!r}")
-    return Simulator(task, rule or rule_settings(cfg), memo=memo)
+    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default="lanes")))
 
 
 def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,

@@ -178,6 +178,8 @@ def config_hash(cfg: DictConfig) -> str:
     reproduction's settings live outside them and may change.
     """
     keep = OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(TRAINING_KEYS)), resolve=True)
+    if OmegaConf.select(cfg, "evaluation.kernel") == "lanes_fast":  # the one kernel whose numbers differ
+        keep["kernel"] = "lanes_fast"
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

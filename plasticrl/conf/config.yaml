@@ -31,6 +31,7 @@ evaluation:                  # the testing phase (Section 3.4; conf/evaluation_t
   last: 200                  # Table 2 averages the last 200 episodes
   backend: local             # local (numba prange) | ray
   memo: true                 # copy trials whose tie-break choices repeat a simulated branch (same numbers, less work)
+  kernel: lanes              # lanes (trials in SIMD lanes) | scalar: identical numbers; lanes_fast: approximate tanh/cos (not identical)
   progress: true
 
 evolution:                   # the training phase (Section 3.5)
@@ -70,4 +71,4 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [agent, task, threads, evaluation.progress, evaluation.backend, ray.address, ray.chunks]
+        exclude_keys: [agent, task, threads, evaluation.progress, evaluation.backend, evaluation.memo, ray.address, ray.chunks]

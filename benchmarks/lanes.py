@@ -1,0 +1,169 @@
+"""Section ``lanes``: the population kernel vectorised across trials (issue 13), against the scalar kernel.
+
+Workload (the issue's): 200 rules U(-1, 1) x 1 trial x 10 episodes, Eq. 3, partial observability, on
+mountain car, acrobot, cart pole and NS mountain car. Per task, ONE thread: the scalar
+``population_kernel`` and the lanes kernel at 4 / 8 / 16 lanes, exact and ``fast``, called in turn
+(interleaved, so that the machine's load hits all alike); each figure is the median over repetitions of
+population steps/s, each ratio the median of the per-repetition ratios to the scalar kernel. "same" says
+whether the exact lanes kernel's returns, steps, final weights and tie logs are byte-identical to the
+scalar kernel's. Then the 2-thread scaling of the lanes kernel (8 lanes) on mountain car, interleaved
+with its 1-thread run. Targets on mountain car (PASS/MISS, information only): lanes >= 1.6x, lanes_fast
+>= 2.5x the scalar kernel per core.
+
+    .venv/bin/python benchmarks/lanes.py [--quick] [--reps N] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import ROOT, TASKS, others, rate, set_threads, table, timed, verdict  # noqa: E402
+
+TARGET_LANES = 1.6  # mountain car, lanes / scalar, one thread
+TARGET_FAST = 2.5  # mountain car, lanes_fast / scalar, one thread
+WIDTHS = (4, 8, 16)
+
+
+def _workload(name: str, n_rules: int, seed: int = 0):
+    import plasticrl
+    from plasticrl.simulate import Simulator
+
+    sim = Simulator(plasticrl.make_task(name))
+    X = np.random.default_rng(seed).uniform(-1.0, 1.0, (n_rules, sim.rule.n_weights))
+    return sim, X
+
+
+def _caller(kernel, sim, X, E: int):
+    """``fn(i) -> steps``: one population evaluation (every rule, one trial, E episodes) with seed ``i``."""
+    J = X.shape[0]
+    rows = np.arange(J, dtype=np.int64)
+    zeros = np.zeros(J, dtype=np.int64)
+    scripts = np.zeros((J, 1), dtype=np.int64)
+    last = {}
+
+    def fn(i):
+        out = (np.zeros((J, E)), np.zeros((J, E), dtype=np.int64), np.zeros((J, sim.n_synapses)),
+               np.zeros((J, sim.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
+        kernel(sim.task_params, sim.rule_params, X, rows, rows, zeros, E, np.uint64(1 + i), scripts, zeros, *out)
+        last["out"] = out
+        return int(out[1].sum())
+
+    fn.last = last
+    return fn
+
+
+def _same(a, b) -> bool:
+    return all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
+
+
+def run(args) -> dict:
+    from plasticrl.lanes import lanes_kernel
+    from plasticrl.simulate import population_kernel
+
+    quick = bool(getattr(args, "quick", False))
+    reps = 2 if quick else int(getattr(args, "lanes_reps", 0) or getattr(args, "pop_reps", 5) or 5)
+    n_rules = 50 if quick else 200
+    E = 10
+    budget = 0.05 if quick else 0.25  # per call: at least one whole population evaluation
+    out = {"load_before": os.getloadavg(), "reps": reps, "rules": n_rules, "episodes": E}
+    rows, mc_ratio = [], {}
+    for name in TASKS:
+        sim, X = _workload(name, n_rules)
+        variants = {"scalar": population_kernel(sim.spec)}
+        for L in WIDTHS:
+            variants[f"lanes{L}"] = lanes_kernel(sim.spec, L)
+        for L in WIDTHS:
+            variants[f"fast{L}"] = lanes_kernel(sim.spec, L, fast=True)
+        set_threads(1)
+        fns = {k: _caller(v, sim, X, E) for k, v in variants.items()}
+        for fn in fns.values():  # warm-up (compile or load from the cache) and the identity check
+            fn(0)
+        ref = fns["scalar"].last["out"]
+        same = {k: _same(ref, fn.last["out"]) for k, fn in fns.items()}
+        fast_diff = {k: float(np.mean(fn.last["out"][1].sum(axis=1) != ref[1].sum(axis=1))) for k, fn in fns.items()}
+        recs = {k: [] for k in fns}
+        for i in range(reps):  # interleaved
+            for k, fn in fns.items():
+                rec, _ = timed(lambda j: fn(1 + i), budget)
+                recs[k].append(rec)
+        sps = {k: float(np.median([r["steps_per_s"] for r in v])) for k, v in recs.items()}
+        ratio = {k: float(np.median([r["steps_per_s"] / s["steps_per_s"] for r, s in zip(recs[k], recs["scalar"])]))
+                 for k in recs}
+        oth = float(np.median([r["other_cpus"] or 0.0 for v in recs.values() for r in v]))
+        out[name] = {"steps_per_s": sps, "ratio": ratio, "same": same, "fast_trials_differing": fast_diff,
+                     "other_cpus": oth, "steps": int(ref[1].sum())}
+        for k in fns:
+            target = None
+            if name == "mountain_car" and k.startswith("lanes"):
+                target = TARGET_LANES
+            elif name == "mountain_car" and k.startswith("fast"):
+                target = TARGET_FAST
+            note = ("same" if same[k] else "NO") if not k.startswith("fast") else f"{fast_diff[k]:.0%} trials differ"
+            rows.append([name if k == "scalar" else "", k, rate(sps[k]), f"{ratio[k]:.2f}x", note, others(oth),
+                         verdict(None if target is None else ratio[k] >= target)])
+        if name == "mountain_car":
+            mc_ratio = ratio
+    print(table(["task", "kernel", "steps/s/core", "vs scalar", "identical", "others", "target"], rows,
+                f"lanes: {n_rules} rules U(-1,1) x 1 trial x {E} episodes, Eq. 3, partial observability, 1 thread "
+                f"(median of {reps} interleaved repetitions)"))
+    print(f"  targets on mountain car: lanes >= {TARGET_LANES}x, lanes_fast >= {TARGET_FAST}x the scalar kernel per core;"
+          f" load average before {tuple(round(x, 2) for x in out['load_before'])}, after {tuple(round(x, 2) for x in os.getloadavg())}")
+
+    # 2-thread scaling of the lanes kernel on mountain car
+    sim, X = _workload("mountain_car", n_rules)
+    lk, sk = _caller(lanes_kernel(sim.spec, 8), sim, X, E), _caller(population_kernel(sim.spec), sim, X, E)
+    scal = {("lanes8", 1): [], ("lanes8", 2): [], ("scalar", 1): [], ("scalar", 2): []}
+    for n in (1, 2):
+        set_threads(n)
+        lk(0)
+        sk(0)
+    for i in range(reps):
+        for (k, n) in scal:
+            set_threads(n)
+            rec, _ = timed(lambda j: (lk if k == "lanes8" else sk)(1 + i), budget)
+            scal[(k, n)].append(rec)
+    set_threads(1)
+    med = {key: float(np.median([r["steps_per_s"] for r in v])) for key, v in scal.items()}
+    per_cpu = {key: float(np.median([r["steps"] / max(r["cpu_s"], 1e-9) for r in v])) for key, v in scal.items()}
+    srows = [[k, str(n), rate(med[(k, n)]), rate(per_cpu[(k, n)]),
+              others(float(np.median([r["other_cpus"] or 0 for r in scal[(k, n)]]))),
+              f"{med[(k, 2)] / med[(k, 1)]:.2f}x" if n == 2 else "",
+              f"{per_cpu[(k, 2)] / per_cpu[(k, 1)]:.2f}" if n == 2 else ""] for (k, n) in scal]
+    print(table(["kernel", "threads", "steps/s", "steps/cpu-s", "others", "2-thread speed-up", "cpu efficiency"], srows,
+                "lanes: 2-thread scaling on mountain car (one shared job counter; results identical at any thread count)"))
+    print("  others: CPUs other processes kept busy meanwhile; a 2-core machine scales only where it is near 0.")
+    print("  cpu efficiency: steps per CPU-second at 2 threads over 1 thread (1.00: threading costs no extra work; the")
+    print("  speed-up then follows the free cores, less the tail of trials in flight when the job list runs dry).")
+    out["scaling"] = {f"{k}_{n}": med[(k, n)] for (k, n) in med}
+    out["scaling_per_cpu_s"] = {f"{k}_{n}": per_cpu[(k, n)] for (k, n) in per_cpu}
+    out["speedup_2_threads"] = {k: med[(k, 2)] / med[(k, 1)] for k in ("lanes8", "scalar")}
+    out["targets"] = {"lanes": max(mc_ratio[f"lanes{L}"] for L in WIDTHS) >= TARGET_LANES,
+                      "lanes_fast": max(mc_ratio[f"fast{L}"] for L in WIDTHS) >= TARGET_FAST}
+    out["load_after"] = os.getloadavg()
+    return out
+
+
+def main(argv=None) -> int:
+    import json
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--reps", dest="lanes_reps", type=int, default=5, help="interleaved repetitions")
+    ap.add_argument("--json", default=str(ROOT / "outputs" / "bench" / "lanes.json"))
+    args = ap.parse_args(argv)
+    res = run(args)
+    os.makedirs(os.path.dirname(args.json), exist_ok=True)
+    with open(args.json, "w") as fh:
+        json.dump(res, fh, indent=1, default=float)
+    print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

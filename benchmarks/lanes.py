@@ -15,7 +15,6 @@ with its 1-thread run. Targets on mountain car (PASS/MISS, information only): la
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from pathlib import Path
@@ -149,21 +148,7 @@ def run(args) -> dict:
     return out
 
 
-def main(argv=None) -> int:
-    import json
+if __name__ == "__main__":  # this section alone, with run.py's options
+    from run import main
 
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--reps", dest="lanes_reps", type=int, default=5, help="interleaved repetitions")
-    ap.add_argument("--json", default=str(ROOT / "outputs" / "bench" / "lanes.json"))
-    args = ap.parse_args(argv)
-    res = run(args)
-    os.makedirs(os.path.dirname(args.json), exist_ok=True)
-    with open(args.json, "w") as fh:
-        json.dump(res, fh, indent=1, default=float)
-    print(f"wrote {args.json}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(["--sections", "lanes", *sys.argv[1:]]))

@@ -29,6 +29,7 @@ def main(argv=None) -> int:
     ap.add_argument("--numba-time", type=float, default=1.5, help="seconds of kernel timing per figure")
     ap.add_argument("--ref-time", type=float, default=3.0, help="seconds of plain-Python timing per figure")
     ap.add_argument("--pop-reps", type=int, default=5, help="interleaved 1-/2-thread repetitions")
+    ap.add_argument("--reps", dest="lanes_reps", type=int, default=5, help="interleaved repetitions of the lanes section")
     ap.add_argument("--json", default=str(ROOT / "outputs" / "bench" / "bench.json"))
     args = ap.parse_args(argv)
     import numba

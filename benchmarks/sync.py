@@ -22,7 +22,6 @@ Ratios are medians of interleaved repetitions; the load average is printed befor
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import re
@@ -332,19 +331,7 @@ def run(args) -> dict:
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--numba-time", type=float, default=1.5, help="seconds of timing per reading and task")
-    ap.add_argument("--json", default=str(ROOT / "outputs" / "bench" / "sync.json"))
-    args = ap.parse_args(argv)
-    res = run(args)
-    os.makedirs(os.path.dirname(args.json), exist_ok=True)
-    with open(args.json, "w") as fh:
-        json.dump(res, fh, indent=1, default=float)
-    print(f"wrote {args.json}")
-    return 0
+if __name__ == "__main__":  # this section alone, with run.py's options
+    from run import main
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(["--sections", "sync", *sys.argv[1:]]))

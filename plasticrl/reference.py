@@ -136,6 +136,31 @@ def reset_state(task: Task, p) -> np.ndarray:
 STEPS = {"mountain_car": (mc_step, _mc), "acrobot": (acrobot_step, _ac), "cart_pole": (cart_pole_step, _cp)}
 
 
+def _decide(rule: RuleSettings, W, u, s, p, step, rng, d, obs):
+    """One decision: the policy on ``u``, the tie-break, the output layer, the environment's step, and
+    the rule's inputs: ``pre`` and, for Eq. 1/2, the look-ahead's ``out_n`` / ``pre_n`` (unmodified weights)."""
+    net = W @ u
+    out = np.tanh(net)
+    v = net if rule.argmax == "net" else out
+    ties = np.flatnonzero(v == v.max())
+    a = int(ties[0]) if len(ties) == 1 else int(ties[_randint_kernel(rng, len(ties))])
+    out = _output_layer(out, a, rule.output)
+    r, done = step(s, a, p)
+    un = np.concatenate([obs(s), [1.0], out])
+    pre = u.copy()
+    if rule.recurrent_pre == "current":
+        pre[d + 1:] = out
+    out_n = pre_n = None
+    if rule.form != 3:
+        net_n = W @ un
+        out_n = np.tanh(net_n)
+        out_n = _output_layer(out_n, int(np.argmax(net_n if rule.argmax == "net" else out_n)), rule.output)
+        pre_n = un.copy()
+        if rule.recurrent_pre == "current":
+            pre_n[d + 1:] = out_n
+    return out, r, done, un, pre, out_n, pre_n
+
+
 def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
     """One RL trial in plain Python; returns ``(returns[E], steps[E], final policy weights)``.
     ``rule.update=sync`` goes to :func:`reference_sync_trial`."""
@@ -169,27 +194,10 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
         u = np.concatenate([obs(s), [1.0], o_prev])
         total, t = 0.0, 0
         while True:
-            net = W @ u
-            out = np.tanh(net)
-            v = net if rule.argmax == "net" else out
-            ties = np.flatnonzero(v == v.max())
-            a = int(ties[0]) if len(ties) == 1 else int(ties[_randint_kernel(rng, len(ties))])
-            out = _output_layer(out, a, rule.output)
-            r, done = step(s, a, p)
+            out, r, done, un, pre, out_n, pre_n = _decide(rule, W, u, s, p, step, rng, d, obs)
             total += r
             t += 1
             rs = r / task.reward_scale
-            un = np.concatenate([obs(s), [1.0], out])
-            pre = u.copy()
-            if rule.recurrent_pre == "current":
-                pre[d + 1:] = out
-            if rule.form != 3:
-                net_n = W @ un
-                out_n = np.tanh(net_n)
-                out_n = _output_layer(out_n, int(np.argmax(net_n if rule.argmax == "net" else out_n)), rule.output)
-                pre_n = un.copy()
-                if rule.recurrent_pre == "current":
-                    pre_n[d + 1:] = out_n
             if rule.state_reset == "step":
                 y = 0.0
             if rule.form == 1:
@@ -249,27 +257,10 @@ def reference_sync_trial(task: Task, rule: RuleSettings, w, n_episodes: int, see
         u = np.concatenate([obs(s), [1.0], o_prev])
         total, t = 0.0, 0
         while True:
-            net = W @ u
-            out = np.tanh(net)
-            v = net if rule.argmax == "net" else out
-            ties = np.flatnonzero(v == v.max())
-            a = int(ties[0]) if len(ties) == 1 else int(ties[_randint_kernel(rng, len(ties))])
-            out = _output_layer(out, a, rule.output)
-            r, done = step(s, a, p)
+            out, r, done, un, pre, out_n, pre_n = _decide(rule, W, u, s, p, step, rng, d, obs)
             total += r
             t += 1
             rs = r / task.reward_scale
-            un = np.concatenate([obs(s), [1.0], out])
-            pre = u.copy()
-            if rule.recurrent_pre == "current":
-                pre[d + 1:] = out
-            if rule.form != 3:
-                net_n = W @ un
-                out_n = np.tanh(net_n)
-                out_n = _output_layer(out_n, int(np.argmax(net_n if rule.argmax == "net" else out_n)), rule.output)
-                pre_n = un.copy()
-                if rule.recurrent_pre == "current":
-                    pre_n[d + 1:] = out_n
             theta = W.copy()  # theta_t: what every synapse reads
             r_hist = [rs] + r_hist[:-1]
             change = {}

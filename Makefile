@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-# A small default: the paper's protocol on mountain car at a reduced budget (about a minute).
+# A small default: the paper's protocol on mountain car at a reduced budget (seconds, after the first compile).
 run: install
 	$(CLI) task=mountain_car evolution.trials=2 evolution.generations=20 evaluation.trials=4 evaluation.episodes=200
 

@@ -893,6 +893,12 @@ def _cp_step(z, FAST, S, P, X, job, max_sub):
 
 
 @njit(**_NJ)
+def vsquash(x):
+    """:func:`plasticrl.rule.squash` lane-wise, the same operations: ``8x / (1 + |x|)``."""
+    return 8.0 * x / (1.0 + vabs(x))
+
+
+@njit(**_NJ)
 def _sweep3(z, RESET, W, WR, PREV, OUT, rows, cols, n_in, rs, y):
     """:func:`plasticrl.rule.sweep_eq3` on all lanes: serial over synapses, vector over lanes."""
     c = vload(WR, 3, z) * rs + vload(WR, 4, z)
@@ -910,7 +916,7 @@ def _sweep3(z, RESET, W, WR, PREV, OUT, rows, cols, n_in, rs, y):
             y = zero
         wv = vload(W, idx, z)
         x = w0 * vload(PREV, k, z) + w1 * vload(OUT, j, z) + w2 * wv + c + w5 * y
-        y = 8.0 * x / (1.0 + vabs(x))
+        y = vsquash(x)
         vstore(W, idx, wv + y)
     return y
 
@@ -936,7 +942,7 @@ def _sweep2(z, RESET, W, WR, PREN, OUTN, PREV, OUT, rows, cols, n_in, rs, y):
         wv = vload(W, idx, z)
         x = (w0 * vload(PREN, k, z) + w1 * vload(OUTN, j, z) + w2 * vload(PREV, k, z) + w3 * vload(OUT, j, z) + w4 * wv
              + c + w7 * y)
-        y = 8.0 * x / (1.0 + vabs(x))
+        y = vsquash(x)
         vstore(W, idx, wv + y)
     return y
 
@@ -975,7 +981,7 @@ def _sweep1(z, RESET, m, W, WR, PREN, OUTN, PREV, OUT, HP, HQ, HT, HR, rows, col
         for lag in range(m):
             x = x + (vload(WR, 1 + lag, z) * vload(HP, base + lag, z) + vload(WR, m + 2 + lag, z) * vload(HQ, base + lag, z)
                      + vload(WR, 2 * m + 2 + lag, z) * vload(HT, base + lag, z))
-        y = 8.0 * x / (1.0 + vabs(x))
+        y = vsquash(x)
         vstore(W, idx, vload(W, idx, z) + y)
     return y
 

@@ -61,9 +61,11 @@ def split_argv(argv: list[str]) -> tuple[list[str], str | None, bool, bool]:
     return overrides, config_dir, multirun, info
 
 
-def sweep_jobs(overrides: list[str], config_dir: str | None, limit: int = 10_000) -> list[list[str]]:
-    """Every job's overrides of a ``-m`` sweep: the command line's sweeps and the config's
-    ``hydra.sweeper.params`` (an experiment's), expanded as Hydra's basic sweeper does."""
+def sweep_jobs(overrides: list[str], config_dir: str | None, limit: int = 10_000) -> tuple[list[list[str]], bool]:
+    """Every job's overrides of a sweep: the command line's sweeps and the config's
+    ``hydra.sweeper.params`` (an experiment's), expanded as Hydra's basic sweeper does (the config's
+    axes first, the first axis slowest), and whether the config itself asks for ``hydra.mode=MULTIRUN``
+    (``+experiment=reproduce`` and ``study`` do, so they sweep without ``-m``)."""
     import itertools
 
     from hydra import compose as hydra_compose, initialize_config_dir
@@ -79,12 +81,14 @@ def sweep_jobs(overrides: list[str], config_dir: str | None, limit: int = 10_000
     search = [f"hydra.searchpath=[file://{Path(config_dir).resolve()}]"] if config_dir else []
     with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
         cfg = hydra_compose("config", overrides=base + search, return_hydra_config=True)
+    ordered = {}
     for key, values in (cfg.hydra.sweeper.get("params") or {}).items():
-        if key not in axes:  # the command line wins over the config's sweep
-            parsed_cfg = OverridesParser.create().parse_overrides([f"{key}={values}"])[0]
-            axes[key] = [f"{key}={v}" for v in parsed_cfg.sweep_string_iterator()] if parsed_cfg.is_sweep_override() else [parsed_cfg.input_line]
-    jobs = [list(c) for c in itertools.islice(itertools.product(*axes.values()), limit)]
-    return jobs
+        parsed_cfg = OverridesParser.create().parse_overrides([f"{key}={values}"])[0]
+        ordered[key] = [f"{key}={v}" for v in parsed_cfg.sweep_string_iterator()] if parsed_cfg.is_sweep_override() else [parsed_cfg.input_line]
+    for key, values in axes.items():  # the command line wins over the config's sweep, in the config's place
+        ordered[key] = values
+    jobs = [list(c) for c in itertools.islice(itertools.product(*ordered.values()), limit)]
+    return jobs, str(cfg.hydra.mode) in ("MULTIRUN", "RunMode.MULTIRUN")
 
 
 def precheck(argv: list[str]) -> None:
@@ -108,9 +112,12 @@ def precheck(argv: list[str]) -> None:
     from .experiment import prepare
 
     try:
-        jobs = sweep_jobs(overrides, config_dir) if multirun else [[o for o in overrides if not o.startswith(("hydra.", "hydra/"))]]
+        jobs, config_multirun = sweep_jobs(overrides, config_dir)
     except Exception as err:  # Hydra's override and composition errors are multi-line
         fail(str(err).strip().splitlines()[0])
+    multirun = multirun or config_multirun
+    if not multirun:
+        jobs = [[o for o in overrides if not o.startswith(("hydra.", "hydra/"))]]
     for job in jobs:
         try:
             cfg = compose(job, config_dir)

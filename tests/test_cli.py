@@ -184,3 +184,47 @@ def test_frames_of_two_seeds_pooled_keep_their_runs_apart(tmp_path, cli_env):
     a = pooled.astype({"agent": str}).sort_values(key)["mean_return"].to_numpy()
     b = apart.astype({"agent": str}).sort_values(key)["mean_return"].to_numpy()
     np.testing.assert_array_equal(a, b)
+
+
+STUDY_TINY = ["evolution.trials=1", "evolution.generations=2", "optimizer.population=8", *TINY]
+
+
+def test_study_sweeps_without_dash_m_one_folder_per_cell_and_skips_what_is_done(tmp_path, cli_env):
+    sweep = tmp_path / "study"
+    args = ("+experiment=study", "task=mountain_car", "+reading=default,input_major", "seed=0,1", *STUDY_TINY,
+            f"hydra.sweep.dir={sweep}")
+    res = plasticrl(*args, env=cli_env)
+    assert res.returncode == 0, res.stderr[-2000:]
+    cells = sorted(str(p.parent.relative_to(sweep)) for p in sweep.rglob("online.parquet"))
+    assert cells == ["mountain_car/default/s0", "mountain_car/default/s1",
+                     "mountain_car/input_major/s0", "mountain_car/input_major/s1"]
+    # a cell is the plain command: the same run id, the same numbers
+    plain = tmp_path / "plain"
+    res1 = plasticrl("task=mountain_car", "policy.order=input", "seed=1", *STUDY_TINY, f"hydra.run.dir={plain}", env=cli_env)
+    assert res1.returncode == 0, res1.stderr[-2000:]
+    pd.testing.assert_frame_equal(pd.read_parquet(plain / "online.parquet"),
+                                  pd.read_parquet(sweep / "mountain_car/input_major/s1/online.parquet"))
+    # rerun: every cell is done, nothing is simulated, the tables stay as they were
+    before = {p: p.stat().st_mtime_ns for p in sweep.rglob("*.parquet")}
+    res2 = plasticrl(*args, env=cli_env)
+    assert res2.returncode == 0, res2.stderr[-2000:]
+    assert res2.stdout.count("done earlier") == 4
+    assert {p: p.stat().st_mtime_ns for p in sweep.rglob("*.parquet")} == before
+
+
+def test_study_with_a_bad_reading_launches_nothing(tmp_path, cli_env):
+    sweep = tmp_path / "study"
+    res = plasticrl("+experiment=study", "task=mountain_car", "+reading=default,nope", *STUDY_TINY,
+                    f"hydra.sweep.dir={sweep}", env=cli_env)
+    assert res.returncode == 2
+    assert "reading: unknown choice 'nope'" in res.stderr and not sweep.exists()
+
+
+def test_a_finished_run_is_tested_again_when_its_test_settings_change(tmp_path, cli_env):
+    out = tmp_path / "run"
+    base = ("task=mountain_car", *STUDY_TINY[:3], "evaluation.progress=false", "evaluation.episodes=4", f"hydra.run.dir={out}")
+    assert plasticrl(*base, "evaluation.trials=2", env=cli_env).returncode == 0
+    res = plasticrl(*base, "evaluation.trials=3", env=cli_env)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "done earlier" not in res.stdout
+    assert pd.read_parquet(out / "online.parquet")["trial"].nunique() == 3

@@ -197,6 +197,22 @@ def resume_state(out: Path, chash: str) -> dict:
     return state
 
 
+def finished_run(out: Path, run: str) -> Result | None:
+    """The tables of a run that already finished in ``out`` with the same settings (its ``run`` id), or None.
+
+    So rerunning a command, or a sweep such as ``make study``, skips what is done; a run whose test
+    settings changed has another id and is tested again (training resumes from its finished checkpoint).
+    """
+    paths = [out / "online.parquet", out / "evolution.parquet"]
+    if not all(p.exists() for p in paths):
+        return None
+    online, evo = (pd.read_parquet(p) for p in paths)
+    if "run" not in online or set(online["run"].astype(str)) != {run}:
+        return None
+    lines = [f"done earlier: {out} holds this run's tables (run {run}); delete online.parquet to test again"]
+    return Result(out, lines, online=online, evolution=evo)
+
+
 def prepare(cfg: DictConfig, task: Task) -> Job:
     """Validate the training settings and return the job that runs training and testing."""
     rule = rule_settings(cfg)
@@ -216,6 +232,9 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     chash = config_hash(cfg)
 
     def run(out: Path) -> Result:
+        done = finished_run(out, spec.run)
+        if done is not None:
+            return done
         sim = make_simulator(cfg, task, rule)
         backend = make_backend(cfg, sim)
         ckpt_path = out / CHECKPOINT

@@ -132,3 +132,35 @@ def mann_whitney(x, y) -> tuple[float, float]:
     return float(res.statistic), float(res.pvalue)
 
 
+
+
+def run_values(online_df: pd.DataFrame, last: int | None = None) -> pd.DataFrame:
+    """One row per (agent, task, run): that run's Table 2 value, the mean over its trials of :func:`per_trial_means`.
+
+    Columns: ``agent``, ``task``, the run columns present, ``value``, ``trials``. A run is one draw of
+    the whole protocol (one seed: training and testing), so the spread of ``value`` over runs is the
+    spread a reader of a single-run table cannot see.
+    """
+    means = per_trial_means(online_df, last)
+    keys = ["agent", "task", *(c for c in RUN_COLUMNS if c in means.columns)]
+    out = means.groupby(keys, sort=True, observed=True)["mean_return"].agg(value="mean", trials="size").reset_index()
+    return categorise(out)
+
+
+def rank_biserial(u: float, n_x: int, n_y: int) -> float:
+    """The Mann–Whitney effect size ``r = 2 U_x / (n_x n_y) - 1`` in [-1, 1]: P(x > y) - P(x < y).
+
+    With returns, ``r > 0`` means the first sample tends to score higher (better); 0 no tendency.
+    """
+    if n_x == 0 or n_y == 0 or math.isnan(u):
+        return math.nan
+    return 2.0 * u / (n_x * n_y) - 1.0
+
+
+def spread(values) -> tuple[float, float, float]:
+    """``(median, min, max)`` of ``values`` (NaNs if empty)."""
+    v = np.asarray(values, dtype=float)
+    v = v[~np.isnan(v)]
+    if v.size == 0:
+        return math.nan, math.nan, math.nan
+    return float(np.median(v)), float(v.min()), float(v.max())

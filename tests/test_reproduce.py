@@ -33,7 +33,7 @@ def _check_report(root):
     for task, row in TABLE2.items():
         for value in row.values():
             assert f"{value:.1f}" in report or f"{value / 1000:g}k" in report
-    assert "p vs SARSA (full)" in report and "Table 1" in report
+    assert "p per run (trial means)" in report and "Table 1" in report
 
 
 def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
@@ -44,10 +44,16 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     _check_report(sweep)
     online = pd.read_parquet(sweep / "acrobot" / "evolve" / "online.parquet")
     assert online["trial"].nunique() == 2 and online["episode"].nunique() == 12
+    # every evolved cell once per seed (agent.seeds: 3 in the quick budget), the report over the runs
+    others = [pd.read_parquet(sweep / "acrobot" / f"evolve_s{s}" / "online.parquet") for s in (1, 2)]
+    assert [set(o["seed"]) for o in others] == [{1}, {2}]
+    runs = pd.read_parquet(sweep / "table2_runs.parquet").set_index(["task", "agent"])
+    assert runs.loc[("acrobot", "rule_final"), "runs"] == 3 and runs.loc[("acrobot", "sarsa_full"), "runs"] == 1
+    assert runs.loc[("acrobot", "rule_final"), "label"] == "Rule (Gen 2)"
     # full-state SARSA with replacing traces: its own folder and label, reported beside "SARSA (full)"
     replacing = pd.read_parquet(sweep / "mountain_car" / "sarsa_full_replacing" / "online.parquet")
     assert set(replacing["agent"]) == {"sarsa_full_replacing"} and len(replacing) == 2 * 12
-    assert "SARSA (full, replacing traces) ours" in (sweep / "report.md").read_text()
+    assert "| SARSA (full, replacing traces) |" in (sweep / "report.md").read_text()
     assert not (sweep / "cart_pole" / "sarsa_full_replacing").exists()  # not in cart pole's parts
     # rerunning resumes: every part is found done, nothing is recomputed
     again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)

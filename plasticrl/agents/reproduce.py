@@ -1,7 +1,8 @@
 """``agent=reproduce``: one task's share of the paper's tables and figures, part by part.
 
 Parts (``reproduction.parts``, from ``conf/reproduction/<task>.yaml``): ``evolve`` (training + testing
-of the gen-0 and best rules, :mod:`.evolve`), ``paper`` (Table 4's rule), ``sarsa_full`` /
+of the gen-0 and best rules, :mod:`.evolve`, once per seed: ``agent.seeds`` runs with seeds ``seed``,
+``seed + 1``, ...; the first in ``evolve/``, the others in ``evolve_s<seed>/``), ``paper`` (Table 4's rule), ``sarsa_full`` /
 ``sarsa_partial`` (the baseline), ``sarsa_full_replacing`` (full-state SARSA with Sutton's replacing
 traces, the variant whose numbers match the paper's; reported beside "SARSA (full)"),
 ``generalisation`` (Figure 2B: the evolved NS rule on ``reproduction.generalisation``'s schedule) and
@@ -17,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
+from ..config import config_int
 from ..envs import Task, build_task, with_schedule
 from ..errors import require
 from ..io import load_rule, with_run, write_parquet
@@ -43,7 +45,13 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     parts = list(cfg.agent.parts)
     bad = [p for p in parts if p not in PARTS]
     require(not bad, "agent.parts", f"unknown part {bad[0] if bad else ''!r}; allowed: {list(PARTS)}")
-    evolve_job = evolve.prepare(cfg, task) if "evolve" in parts else None
+    n_seeds = config_int(cfg, "agent.seeds")
+    seeds = [int(cfg.seed) + k for k in range(n_seeds)]
+    evolve_jobs = {}
+    if "evolve" in parts:
+        for k, s in enumerate(seeds):
+            evolve_jobs["evolve" if k == 0 else f"evolve_s{s}"] = evolve.prepare(OmegaConf.merge(cfg, {"seed": s}), task)
+        parts[parts.index("evolve"):parts.index("evolve") + 1] = list(evolve_jobs)
     sarsa = {}
     for part in ("sarsa_full", "sarsa_partial", "sarsa_full_replacing"):
         if part in parts:
@@ -63,8 +71,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         for part in parts:
             d = out / part
             t0 = time.perf_counter()
-            if part == "evolve":
-                lines += evolve_job.run(d).lines if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
+            if part in evolve_jobs:
+                lines += evolve_jobs[part].run(d).lines if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
             elif part == "paper":
                 if not (d / "online.parquet").exists():
                     df = run_test_phase(make_simulator(cfg, task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")

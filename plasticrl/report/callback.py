@@ -52,6 +52,7 @@ class ReportCallback(Callback):
             "testing": "per task: reproduction.quick.test_trials trials; cart pole capped at reproduction.quick.max_steps steps" if quick
             else "30 trials x 1000 episodes (3000 for NS mountain car)",
             "seed": int(config.seed),
+            "seeds of the evolved cells": f"{int(config.agent.seeds)} (seed, seed + 1, ...): Table 2 gives median [min, max] over them",
             "wall_s": round(time.perf_counter() - getattr(self, "t0", time.perf_counter()), 1),
         }
         print(f"report: {redraw_dir(Path(config.hydra.sweep.dir), meta=meta)}")

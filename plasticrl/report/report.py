@@ -44,6 +44,8 @@ from .tables import (
     per_trial_means,
     table1_view,
     table2,
+    table2_long,
+    rule_vs_sarsa,
     to_markdown,
 )
 
@@ -60,19 +62,6 @@ INPUT_FILES: dict[str, tuple[str, ...]] = {
 
 SOFTWARE = ("numpy", "numba", "pandas", "scipy", "matplotlib", "pyarrow")
 
-SAMPLES_TEXT = {
-    "episodes": (
-        "The Mann–Whitney U-tests (two-sided) compare the per-episode returns of the last N "
-        "episodes pooled over all trials (e.g. 30 trials x 200 episodes per side), our reading "
-        "of the paper's \"on these last episodes\". Pooled episodes of one trial are correlated, "
-        "so these p-values are optimistic; `table2(..., samples=\"trials\")` tests the per-trial means instead."
-    ),
-    "trials": (
-        "The Mann–Whitney U-tests (two-sided) compare the per-trial means of the last N episodes "
-        "(one value per trial). The paper's reading \"on these last episodes\" (pooled per-episode "
-        "returns) is `table2(..., samples=\"episodes\")`."
-    ),
-}
 
 
 # --------------------------------------------------------------------------- provenance
@@ -128,25 +117,44 @@ def _duration(seconds: float) -> str:
 # --------------------------------------------------------------------------- sections
 
 
-def _table2_display(t2: pd.DataFrame) -> pd.DataFrame:
-    """Table 2 with readable headers: ours / paper per agent, then the U-tests."""
-    out = pd.DataFrame({"Domain": [paper.task_label(t) for t in t2["task"].astype(str)], "N": t2["window"]})
-    agents = [c for c in t2.columns if f"{c}_paper" in t2.columns]  # "rule_paper" itself ends in _paper
-    for agent in agents:
-        label = paper.agent_label(agent)
-        out[f"{label} ours"] = t2[agent].to_numpy()
-        out[f"{label} paper"] = t2[f"{agent}_paper"].to_numpy()
-    for sarsa in SARSA_AGENTS:
-        label = paper.agent_label(sarsa)
-        out[f"U vs {label}"] = t2[f"U_vs_{sarsa}"].to_numpy()
-        out[f"p vs {label}"] = t2[f"p_vs_{sarsa}"].to_numpy()
-    return out
+def _ours_cell(row) -> str:
+    """``median [min, max]`` over runs (one value when there is one run)."""
+    med = format_number(row["median"], compact=True)
+    if int(row["runs"]) == 1:
+        return med
+    return f"{med} [{format_number(row['min'], compact=True)}, {format_number(row['max'], compact=True)}]"
 
 
-def _table2_formats(display: pd.DataFrame) -> dict:
-    """U and p columns of :func:`_table2_display` keep their own formats (no "k" compaction)."""
-    kinds = {"U vs": format_u, "p vs": format_p}
-    return {c: kinds[c[:4]] for c in display.columns if c[:4] in kinds}
+def _table2_display(long: pd.DataFrame) -> pd.DataFrame:
+    """Table 2, long: one line per (task, agent), ours as median [min, max] over runs, the paper's beside it."""
+    return pd.DataFrame({
+        "Domain": [paper.task_label(t) for t in long["task"].astype(str)],
+        "Agent": long["label"].astype(str).to_numpy(),
+        "N": long["window"].astype(int).to_numpy(),
+        "runs": long["runs"].astype(int).to_numpy(),
+        "ours: median [min, max]": [_ours_cell(r) for _, r in long.iterrows()],
+        "paper": [format_number(v, compact=True) for v in long["paper"]],
+        "gap": ["" if math.isnan(g) else f"{100 * g:+.1f}%" for g in long["gap"]],
+    })
+
+
+def _tests_display(tests: pd.DataFrame) -> pd.DataFrame:
+    """The U-tests: direction and effect size, the per-run p (primary) and the pooled-episode p (the paper's reading)."""
+    def effect(r):
+        e = format_number(r["effect"], decimals=2)
+        return e if int(r["runs"]) == 1 else f"{e} [{format_number(r['effect_min'], decimals=2)}, {format_number(r['effect_max'], decimals=2)}]"
+
+    return pd.DataFrame({
+        "Domain": [paper.task_label(t) for t in tests["task"].astype(str)],
+        "Rule vs": [paper.agent_label(a) for a in tests["sarsa"].astype(str)],
+        "runs": tests["runs"].astype(int).to_numpy(),
+        "ours": [format_number(v, compact=True) for v in tests["ours"]],
+        "SARSA": [format_number(v, compact=True) for v in tests["sarsa_value"]],
+        "direction (p < 0.001, per run)": tests["direction"].astype(str).to_numpy(),
+        "effect r": [effect(r) for _, r in tests.iterrows()],
+        "p per run (trial means)": [format_p(p) for p in tests["p_runs"]],
+        "p pooled episodes (paper's reading)": [format_p(p) for p in tests["p_pooled"]],
+    })
 
 
 def _table1_display(t1: pd.DataFrame) -> pd.DataFrame:
@@ -171,19 +179,17 @@ def _p_relation(p: float) -> str:
     return text.replace("<", "< ") if text.startswith("<") else f"= {text}"
 
 
-def task_summaries(t2: pd.DataFrame, tolerance: float = MATCH_TOLERANCE) -> list[str]:
-    """One paragraph per task with results: which agents are within ``tolerance`` of the paper, and the U-tests."""
-    agents = [c for c in t2.columns if f"{c}_paper" in t2.columns]  # "rule_paper" itself ends in _paper
+def task_summaries(long: pd.DataFrame, tests: pd.DataFrame | None = None, tolerance: float = MATCH_TOLERANCE) -> list[str]:
+    """One paragraph per task: which cells (median over runs) are within ``tolerance`` of the paper, and
+    the direction of each U-test of the evolved rule against SARSA (from :func:`tables.rule_vs_sarsa`)."""
     paragraphs = []
-    for _, row in t2.iterrows():
-        task = str(row["task"])
-        run = [a for a in agents if not math.isnan(row[a])]
-        if not run:
-            continue
+    for task in long["task"].astype(str).unique():
+        rows = long[long["task"].astype(str) == task]
         match, differ, unpublished = [], [], []
-        for agent in run:
-            ours, theirs = float(row[agent]), float(row[f"{agent}_paper"])
-            text = f"{paper.agent_label(agent)} {format_number(ours, compact=True)}"
+        for _, row in rows.iterrows():
+            ours, theirs = float(row["median"]), float(row["paper"])
+            runs = int(row["runs"])
+            text = f"{row['label']} {format_number(ours, compact=True)}" + (f" (median of {runs} runs)" if runs > 1 else "")
             gap = _relative_gap(ours, theirs)
             if math.isnan(gap):
                 unpublished.append(text)
@@ -192,26 +198,21 @@ def task_summaries(t2: pd.DataFrame, tolerance: float = MATCH_TOLERANCE) -> list
             else:
                 sign = "+" if ours > theirs else "-"
                 differ.append(f"{text} vs {format_number(theirs, compact=True)} ({sign}{100 * gap:.0f}%)")
-        parts = [f"**{paper.task_label(task)}** (last {int(row['window'])} episodes)."]
+        parts = [f"**{paper.task_label(task)}** (last {int(rows['window'].iloc[0])} episodes)."]
         if match:
             parts.append(f"Within {100 * tolerance:.0f}% of the paper: " + "; ".join(match) + ".")
         if differ:
             parts.append(f"Not within {100 * tolerance:.0f}%: " + "; ".join(differ) + ".")
         if unpublished:
             parts.append("No published value: " + "; ".join(unpublished) + ".")
-        for sarsa in SARSA_AGENTS:
-            p = float(row[f"p_vs_{sarsa}"])
-            if math.isnan(p):
-                continue
-            verdict = "significant" if p < paper.PAPER_P_BOUND else "not significant"
-            ours, theirs = float(row.get("rule_final", math.nan)), float(row.get(sarsa, math.nan))
-            direction = ("ours better" if ours > theirs else "ours worse" if ours < theirs else "no difference") \
-                if not (math.isnan(ours) or math.isnan(theirs)) else "direction unknown"
-            parts.append(
-                f"Rule (Gen 100) vs {paper.agent_label(sarsa)}: {direction} ({format_number(ours, compact=True)} vs "
-                f"{format_number(theirs, compact=True)}), U = {format_u(row[f'U_vs_{sarsa}'])}, "
-                f"p {_p_relation(p)} ({verdict} at the paper's p < {paper.PAPER_P_BOUND:g})."
-            )
+        if tests is not None and not tests.empty:
+            for _, t in tests[tests["task"].astype(str) == task].iterrows():
+                parts.append(
+                    f"Evolved rule vs {paper.agent_label(str(t['sarsa']))}: {t['direction']} "
+                    f"(effect r = {format_number(t['effect'], decimals=2)}; per-run p {_p_relation(t['p_runs'])}"
+                    + (f", largest {format_p(t['p_runs_max'])}" if int(t["runs"]) > 1 else "")
+                    + f"; the paper's pooled-episode p {_p_relation(t['p_pooled'])})."
+                )
         paragraphs.append(" ".join(parts))
     return paragraphs
 
@@ -282,7 +283,8 @@ def write_report(
     ``meta`` (the run's budget and settings, e.g. trials, generations,
     episodes, ``wall_s``) is listed verbatim. ``p_schedule`` / ``gen_schedule``
     are the per-episode difficulties shading Figures 2A / 2B. ``samples``
-    selects the Mann–Whitney samples (see :func:`plasticrl.report.tables.table2`).
+    selects the Mann–Whitney samples of ``table2.parquet``, the wide single-table view
+    (see :func:`plasticrl.report.tables.table2`); report.md shows both kinds of test per run.
     """
     started = time.perf_counter()
     out = Path(out_dir)
@@ -291,6 +293,10 @@ def write_report(
 
     t2 = table2(online_df, samples=samples)
     _write_parquet(t2, out / "table2.parquet")
+    long = table2_long(online_df, evolution_df) if not online_df.empty else pd.DataFrame()
+    tests = rule_vs_sarsa(online_df) if not online_df.empty else pd.DataFrame()
+    _write_parquet(long, out / "table2_runs.parquet")
+    _write_parquet(tests, out / "tests.parquet")
     _write_parquet(per_trial_means(online_df), out / "per_trial_means.parquet")
     t1 = None
     if table1_df is not None:
@@ -331,15 +337,26 @@ def write_report(
     lines += [f"- {name}: {version}" for name, version in software_versions().items()]
     lines += [f"- git commit: {git_commit() or 'unknown (no git checkout or no commit)'}", ""]
 
+    n_runs = int(long["runs"].max()) if not long.empty else 0
     lines += ["## Table 2: average return per episode per trial over the last episodes", "",
-              "Ours is the mean over trials of each trial's mean return over its last N episodes "
-              "(N = 200; 500 for the NS mountain car); \"paper\" is the published value. "
-              "U and p: rule_final (Rule (Gen 100)) against each SARSA variant; U is rule_final's statistic "
-              "(pairs where it is larger, ties count half).", "", SAMPLES_TEXT[samples], ""]
-    display = _table2_display(t2)
-    lines += [to_markdown(display, compact=True, formats=_table2_formats(display))]
+              "One run is one draw of the whole protocol (a seed: training, then testing). For each run, its value "
+              "is the mean over its test trials of each trial's mean return over the last N episodes (N = 200; 500 "
+              "for the NS mountain car); ours is the median over runs [min, max], beside the paper's value and the "
+              f"relative gap of the median (`runs` per cell, {n_runs} at most). The evolved rule's label "
+              "names the generations it actually ran (the paper's is Gen 100).", "",
+              to_markdown(_table2_display(long))]
+    if not tests.empty:
+        lines += ["### The evolved rule against SARSA", "",
+                  "Two-sided Mann–Whitney U-tests of the best evolved rule against each SARSA variant, run by run. "
+                  "Primary: each run's per-trial means (one value per test trial, independent samples); direction "
+                  "counts the runs with p < 0.001 each way; effect r is the rank-biserial correlation "
+                  "P(ours > SARSA) − P(ours < SARSA) of those means (median [min, max] over runs); p per run is "
+                  "the median over runs. The paper's reading: the per-episode returns of the last N episodes pooled "
+                  "over all trials (e.g. 30 × 200 values per side), correlated within a trial, so its p-values "
+                  "are optimistic (median over runs).", "",
+                  to_markdown(_tests_display(tests))]
     lines += ["### Comparison with the paper", ""]
-    lines += [f"{text}\n" for text in task_summaries(t2)] or ["No online results to compare.\n"]
+    lines += [f"{text}\n" for text in task_summaries(long, tests)] or ["No online results to compare.\n"]
 
     if t1 is not None:
         lines += ["## Table 1: target performance of the mountain car variants", "",

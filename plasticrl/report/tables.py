@@ -47,7 +47,10 @@ from ..stats import (
     mann_whitney,
     ordered,
     per_trial_means,
+    rank_biserial,
     require_columns,
+    run_values,
+    spread,
 )
 
 TABLE1_COLUMNS: tuple[str, ...] = ("domain", "level", "sarsa_best")
@@ -118,6 +121,112 @@ def table2(
     out = categorise(pd.DataFrame(table))
     out.attrs["samples"] = samples
     return out
+
+
+def generations_reached(evolution_df: pd.DataFrame | None) -> dict[tuple[str, str], int]:
+    """(task, run) -> the number of generations each evolutionary trial of the run ran (its largest)."""
+    if evolution_df is None or evolution_df.empty or "run" not in evolution_df.columns:
+        return {}
+    g = evolution_df.assign(task=_labels(evolution_df, "task"), run=_labels(evolution_df, "run"))
+    return {(t, r): int(v) + 1 for (t, r), v in g.groupby(["task", "run"], observed=True)["generation"].max().items()}
+
+
+def _generation_label(agent: str, gens: list[int]) -> str:
+    label = paper.agent_label(agent)
+    if agent != "rule_final" or not gens:
+        return label
+    lo, hi = min(gens), max(gens)
+    return f"Rule (Gen {lo})" if lo == hi else f"Rule (Gen {lo}-{hi})"
+
+
+def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = None, *, last: int | None = None) -> pd.DataFrame:
+    """Table 2 over runs, one row per (task, agent): the median, min and max over runs (seeds) of each
+    run's Table 2 value (:func:`plasticrl.stats.run_values`), beside the paper's.
+
+    Columns: ``task``, ``agent``, ``label`` (the paper's label; the evolved rule's names the generations
+    it actually reached, e.g. "Rule (Gen 30)" for a reduced budget), ``window``, ``runs``, ``median``,
+    ``min``, ``max``, ``paper`` and ``gap`` (``(median - paper) / |paper|``: positive is above the paper).
+    """
+    values = run_values(online_df, last)
+    gens = generations_reached(evolution_df)
+    rows = []
+    tasks = ordered(values["task"].astype(str).unique(), paper.TASKS)
+    agents = ordered(values["agent"].astype(str).unique(), paper.AGENTS + paper.EXTRA_AGENTS)
+    for task in tasks:
+        for agent in agents:
+            sel = values[(values["task"].astype(str) == task) & (values["agent"].astype(str) == agent)]
+            if sel.empty:
+                continue
+            med, lo, hi = spread(sel["value"])
+            ref = paper.table2_value(task, "rule_final" if agent == "rule_paper" else agent)
+            run_gens = [gens.get((task, str(r))) for r in sel["run"].astype(str)] if "run" in sel.columns else []
+            run_gens = [] if None in run_gens else run_gens
+            rows.append({
+                "task": task, "agent": agent, "label": _generation_label(agent, run_gens),
+                "window": int(last if last is not None else paper.last_episodes(task)), "runs": int(len(sel)),
+                "median": med, "min": lo, "max": hi, "paper": ref,
+                "gap": (med - ref) / abs(ref) if ref and not math.isnan(ref) else math.nan,
+            })
+    return categorise(pd.DataFrame(rows))
+
+
+def rule_vs_sarsa(online_df: pd.DataFrame, *, last: int | None = None, bound: float = paper.PAPER_P_BOUND) -> pd.DataFrame:
+    """The evolved rule against each SARSA variant, run by run; one row per (task, SARSA variant).
+
+    Per run of ``rule_final``: the two-sided Mann–Whitney U of its per-trial means (one value per
+    test trial: independent samples) against SARSA's, the primary test; and the same test on the
+    per-episode returns of the last N episodes pooled over trials, the paper's reading of "on these
+    last episodes" (correlated samples: optimistic p-values). Effect size: the rank-biserial ``r``
+    (:func:`plasticrl.stats.rank_biserial`, > 0: ours better) of the per-trial means.
+
+    Columns: ``task``, ``sarsa``, ``runs``, ``ours`` (median over runs), ``sarsa_value``, ``better`` /
+    ``worse`` (runs with p < ``bound`` in that direction), ``effect`` / ``effect_min`` / ``effect_max``,
+    ``p_runs`` / ``p_runs_max`` (median and largest per-run p), ``p_pooled`` (median pooled-episode p),
+    and ``direction``, a sentence.
+    """
+    rows_ep = last_episode_rows(online_df, last)
+    means = _trial_means(rows_ep)
+    out = []
+    for task in ordered(means["task"].astype(str).unique(), paper.TASKS):
+        m_task = means[means["task"].astype(str) == task]
+        e_task = rows_ep[rows_ep["task"].astype(str) == task]
+        rule = m_task[m_task["agent"].astype(str) == "rule_final"]
+        if rule.empty:
+            continue
+        run_col = "run" if "run" in rule.columns else None
+        run_ids = rule[run_col].astype(str).unique() if run_col else [None]
+        for sarsa in SARSA_AGENTS:
+            y = m_task.loc[m_task["agent"].astype(str) == sarsa, "mean_return"].to_numpy(float)
+            y_ep = e_task.loc[e_task["agent"].astype(str) == sarsa, "return"].to_numpy(float)
+            if y.size == 0:
+                continue
+            per = []
+            for r in run_ids:
+                sel = rule if r is None else rule[rule[run_col].astype(str) == r]
+                x = sel["mean_return"].to_numpy(float)
+                ep = e_task[e_task["agent"].astype(str) == "rule_final"]
+                ep = ep if r is None else ep[ep[run_col].astype(str) == r]
+                u, p = mann_whitney(x, y)
+                _, p_ep = mann_whitney(ep["return"].to_numpy(float), y_ep)
+                per.append((float(x.mean()), rank_biserial(u, x.size, y.size), p, p_ep))
+            ours = [v[0] for v in per]
+            eff = [v[1] for v in per]
+            ps = [v[2] for v in per]
+            better = sum(1 for e, p in zip(eff, ps) if p < bound and e > 0)
+            worse = sum(1 for e, p in zip(eff, ps) if p < bound and e < 0)
+            n = len(per)
+            e_med, e_lo, e_hi = spread(eff)
+            if n == 1:
+                direction = "ours better" if better else "ours worse" if worse else "not significant"
+            else:
+                direction = f"ours better in {better}/{n} runs, worse in {worse}/{n}, not significant in {n - better - worse}/{n}"
+            out.append({
+                "task": task, "sarsa": sarsa, "runs": n, "ours": spread(ours)[0], "sarsa_value": float(y.mean()),
+                "better": better, "worse": worse, "effect": e_med, "effect_min": e_lo, "effect_max": e_hi,
+                "p_runs": spread(ps)[0], "p_runs_max": spread(ps)[2], "p_pooled": spread([v[3] for v in per])[0],
+                "direction": direction,
+            })
+    return categorise(pd.DataFrame(out))
 
 
 # --------------------------------------------------------------------------- Table 1

@@ -3,6 +3,7 @@
 # skipped, and evolution resumes from its checkpoint, so rerunning continues where a run stopped.
 name: reproduce
 parts: ${reproduction.parts}
+seeds: 5                     # evolved cells (the evolve part) run once per seed: seed, seed + 1, ...; the report gives median [min, max]
 memory: 1000000              # SARSA's hashed feature table
 table1:                      # Table 1's SARSA sweep (Section 4) and the exact search's grid
   trials: 10

@@ -14,6 +14,7 @@ evaluation:
 task:
   max_steps: ${reproduction.quick.max_steps}
 agent:
+  seeds: 3
   table1:
     trials: 4
     episodes: 200

@@ -1,0 +1,79 @@
+"""Table 2 over runs (seeds): median [min, max] per cell, the per-run U-tests, generations reached."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from plasticrl.report import write_report
+from plasticrl.report.tables import table2_long, rule_vs_sarsa
+from plasticrl.stats import rank_biserial, run_values
+
+
+def runs_online(rule_levels, sarsa_level=-150.0, trials=30, episodes=4, task="mountain_car"):
+    """rule_final runs at the given levels (trial k of run r returns level + 0.1 k each episode) and one SARSA run."""
+    frames = []
+    for seed, level in enumerate(rule_levels):
+        for k in range(trials):
+            frames.append(pd.DataFrame({"agent": "rule_final", "task": task, "seed": seed, "run": f"r{seed}", "trial": k,
+                                        "episode": np.arange(episodes), "return": level + 0.1 * k}))
+    for k in range(trials):
+        frames.append(pd.DataFrame({"agent": "sarsa_full", "task": task, "seed": 0, "run": "sarsa", "trial": k,
+                                    "episode": np.arange(episodes), "return": sarsa_level + 0.1 * k}))
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_run_values_and_the_long_table_are_median_min_max_over_runs():
+    df = runs_online([-100.0, -120.0, -110.0])
+    vals = run_values(df, last=2).set_index(["agent", "run"])["value"]
+    assert vals[("rule_final", "r1")] == pytest.approx(-120.0 + 0.1 * 29 / 2)
+    long = table2_long(df, last=2).set_index("agent")
+    off = 0.1 * 29 / 2  # the mean of 0.1 k over 30 trials
+    assert long.loc["rule_final", "runs"] == 3
+    assert long.loc["rule_final", ["median", "min", "max"]].tolist() == pytest.approx([-110 + off, -120 + off, -100 + off])
+    assert long.loc["rule_final", "paper"] == -104.0
+    assert long.loc["rule_final", "gap"] == pytest.approx((-110 + off + 104) / 104)
+    assert long.loc["sarsa_full", "runs"] == 1
+
+
+def test_generation_label_names_what_ran():
+    df = runs_online([-100.0, -120.0])
+    evo = pd.DataFrame({"task": "mountain_car", "run": ["r0"] * 30 + ["r1"] * 30, "trial": 0,
+                        "generation": list(range(30)) * 2})
+    assert table2_long(df, evo, last=2).set_index("agent").loc["rule_final", "label"] == "Rule (Gen 30)"
+    evo.loc[evo["run"] == "r1", "generation"] += 70
+    assert table2_long(df, evo, last=2).set_index("agent").loc["rule_final", "label"] == "Rule (Gen 30-100)"
+    assert table2_long(df, last=2).set_index("agent").loc["rule_final", "label"] == "Rule (Gen 100)"  # no evolution table
+
+
+def test_rule_vs_sarsa_per_run_against_scipy_with_direction_and_effect():
+    # run 0 above SARSA, run 1 below, run 2 overlapping it (same spread, shifted by 0.5: not significant)
+    df = runs_online([-100.0, -200.0, -149.5])
+    t = rule_vs_sarsa(df, last=2).set_index("sarsa").loc["sarsa_full"]
+    assert t["runs"] == 3 and t["better"] == 1 and t["worse"] == 1
+    assert t["direction"] == "ours better in 1/3 runs, worse in 1/3, not significant in 1/3"
+    x = -149.5 + 0.1 * np.arange(30)
+    y = -150.0 + 0.1 * np.arange(30)
+    u, p = stats.mannwhitneyu(x, y, alternative="two-sided")
+    p_all = [stats.mannwhitneyu(lvl + 0.1 * np.arange(30), y, alternative="two-sided").pvalue for lvl in (-100, -200, -149.5)]
+    assert t["p_runs"] == pytest.approx(np.median(p_all)) and t["p_runs_max"] == pytest.approx(p) and p > 0.001
+    assert t["effect"] == pytest.approx(rank_biserial(u, 30, 30)) and t["effect_max"] == 1.0 and t["effect_min"] == -1.0
+    # the paper's reading pools the 2 x 30 episode returns: more samples, smaller p for the same data
+    x_ep = np.repeat(x, 2)
+    assert stats.mannwhitneyu(x_ep, np.repeat(y, 2), alternative="two-sided").pvalue < p
+    one = rule_vs_sarsa(runs_online([-100.0]), last=2).iloc[0]
+    assert one["direction"] == "ours better" and one["effect"] == 1.0
+
+
+def test_rank_biserial_closed_form():
+    assert rank_biserial(900.0, 30, 30) == 1.0 and rank_biserial(0.0, 30, 30) == -1.0
+    assert rank_biserial(450.0, 30, 30) == 0.0
+
+
+def test_report_shows_median_min_max_and_both_p_values(tmp_path):
+    df = runs_online([-100.0, -120.0, -110.0])
+    text = write_report(tmp_path, df).read_text()
+    assert "-108.5 [-118.5, -98.5]" in text  # median [min, max] over 3 runs, last 200 = all 4 episodes
+    assert "ours better in 3/3 runs" in text
+    assert "p pooled episodes (paper's reading)" in text and "p per run (trial means)" in text
+    assert (tmp_path / "table2_runs.parquet").exists() and (tmp_path / "tests.parquet").exists()

@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 CLI    := $(VENV)/bin/plasticrl
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test test-slow bench reproduce reproduce-quick report clean
+.PHONY: install run test test-slow bench reproduce reproduce-quick study report clean
 
 install: $(STAMP)
 
@@ -36,10 +36,18 @@ reproduce-quick: install
 reproduce: install
 	$(CLI) +experiment=reproduce
 
-# Redraw a report from existing parquet files, no simulation: make report DIR=outputs/reproduce/quick
-DIR ?= outputs/reproduce/quick
+# The study: readings x tasks x seeds at the paper's scale, one folder per cell, resumable (outputs/study/study.md).
+# Narrow it with Hydra's sweep syntax: make study ARGS="task=acrobot +reading=default,sync seed=0,1,2"
+ARGS ?=
+study: install
+	$(CLI) +experiment=study $(ARGS)
+
+# Redraw every generated table of the docs from the committed summaries in docs/results/ (no simulation);
+# with DIR=<run or sweep folder>, also that folder's report.md, tables and figures from its parquet files.
+DIR ?=
 report: install
-	$(PY) -m plasticrl.report $(DIR)
+	$(PY) -m plasticrl.report.docs
+	@if [ -n "$(DIR)" ]; then $(PY) -m plasticrl.report $(DIR); fi
 
 clean:  # the environment and the compiled kernels; results in outputs/ are kept
 	rm -rf $(VENV) multirun "$${XDG_CACHE_HOME:-$$HOME/.cache}/plasticrl"

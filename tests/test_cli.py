@@ -198,6 +198,13 @@ def test_study_sweeps_without_dash_m_one_folder_per_cell_and_skips_what_is_done(
     cells = sorted(str(p.parent.relative_to(sweep)) for p in sweep.rglob("online.parquet"))
     assert cells == ["mountain_car/default/s0", "mountain_car/default/s1",
                      "mountain_car/input_major/s0", "mountain_car/input_major/s1"]
+    # the sweep ends with the study's tables: one row per cell, each with the command that makes it
+    summary = pd.read_csv(sweep / "cells.csv")
+    assert len(summary) == 4 and (sweep / "study.md").exists()
+    row = summary[(summary["reading"] == "input_major") & (summary["seed"] == 1)].iloc[0]
+    assert row["command"].split() == ["plasticrl", "seed=1", "task=mountain_car", "+reading=input_major",
+                                      *(o for o in STUDY_TINY if not o.startswith("evaluation.progress"))]
+    assert row["scale"] == "1 x 2, 3 test trials"
     # a cell is the plain command: the same run id, the same numbers
     plain = tmp_path / "plain"
     res1 = plasticrl("task=mountain_car", "policy.order=input", "seed=1", *STUDY_TINY, f"hydra.run.dir={plain}", env=cli_env)

@@ -20,3 +20,6 @@ hydra:
       seed: 0,1,2,3,4
       task: mountain_car,acrobot
       +reading: default,bias_first,input_major,onehot3,expected,sync
+  callbacks:
+    study:
+      _target_: plasticrl.report.study.StudyCallback

@@ -1,0 +1,136 @@
+"""``make report``: redraw every generated table of the docs from the committed summaries (``docs/results/``).
+
+A generated table sits in a Markdown file between two markers::
+
+    <!-- generated: study/readings -->
+    | ... the table ... |
+    <!-- /generated -->
+
+and :data:`GENERATORS` maps its name to a function of the results folder that returns the Markdown.
+``python -m plasticrl.report.docs`` rewrites every block of ``docs/*.md`` and ``README.md`` in place;
+``--check`` only reports the blocks that differ (exit 1), which the test suite runs, so a number quoted
+in a generated table is always the one its committed summary gives. Nothing is simulated.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from .. import paper
+from .study import choice_markdown, readings_markdown, readings_table
+from .tables import format_number, to_markdown
+
+BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w/.-]+) -->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
+
+#: The seeds every reading of the study's paper-scale grid has (the criterion compares like with like).
+CHOICE_SEEDS = (0, 1, 2)
+
+
+def study_cells(results: Path) -> pd.DataFrame:
+    return pd.read_csv(Path(results) / "study" / "cells.csv")
+
+
+def _choice(results: Path) -> str:
+    cells = study_cells(results)
+    cells = cells[cells["seed"].isin(CHOICE_SEEDS) & (cells["scale"] == "paper")]
+    return choice_markdown(cells, min_seeds=len(CHOICE_SEEDS))
+
+
+def _sync_table(results: Path) -> str:
+    """Issue "synchronous rules": the ordered readings (default; onehot3, the same output layer as sync)
+    and the synchronous one, Gen 0 and best rule, per task and budget, beside Table 2."""
+    cells = study_cells(results)
+    readings = ("default", "onehot3", "sync")
+    cells = cells[cells["reading"].isin(readings)]
+    t = {col: readings_table(cells, col) for col in ("test_gen0", "test_final")}
+    out = []
+    for (task, scale), _ in t["test_final"].groupby(["task", "scale"], sort=False):
+        line = {"Domain (budget)": paper.task_label(task) + ("" if scale == "paper" else f" ({scale})")}
+        for reading in readings:
+            for col, name in (("test_gen0", "Gen 0"), ("test_final", "best")):
+                g = t[col]
+                sel = g[(g["task"] == task) & (g["scale"] == scale) & (g["reading"] == reading)]
+                line[f"{reading} {name}"] = "" if sel.empty else _cell(sel.iloc[0])
+        line["paper Gen 0 / Gen 100"] = (f"{format_number(paper.table2_value(task, 'rule_gen0'), compact=True)} / "
+                                         f"{format_number(paper.table2_value(task, 'rule_final'), compact=True)}")
+        out.append(line)
+    return to_markdown(pd.DataFrame(out))
+
+
+def _cell(r) -> str:
+    med = format_number(r["median"], compact=True)
+    n = int(r["seeds"])
+    if n == 1:
+        return f"{med} (1)"
+    return f"{med} [{format_number(r['min'], compact=True)}, {format_number(r['max'], compact=True)}] ({n})"
+
+
+def _cells_listing(results: Path) -> str:
+    """Every run the study tables use: its command, the budget, the training fitness and the test values."""
+    cells = study_cells(results).sort_values(["task", "reading", "scale", "seed"])
+    show = pd.DataFrame({
+        "task": cells["task"], "reading": cells["reading"], "budget": cells["scale"], "seed": cells["seed"],
+        "train fitness": [format_number(v) for v in cells["train_fitness"]],
+        "Gen 0": [format_number(v, compact=True) for v in cells["test_gen0"]],
+        "best": [format_number(v, compact=True) for v in cells["test_final"]],
+        "trials min / max": [f"{format_number(a, compact=True)} / {format_number(b, compact=True)}"
+                             for a, b in zip(cells["test_final_min_trial"], cells["test_final_max_trial"])],
+        "training s": [format_number(v, decimals=0) for v in cells["wall_s"]],
+    })
+    return to_markdown(show)
+
+
+GENERATORS = {
+    "study/readings": lambda res: readings_markdown(study_cells(res)),
+    "study/gen0": lambda res: readings_markdown(study_cells(res), "test_gen0"),
+    "study/choice": _choice,
+    "study/cells": _cells_listing,
+    "sync/study": _sync_table,
+}
+
+
+def redraw(root: Path = Path("."), check: bool = False) -> list[str]:
+    """Rewrite (or, with ``check``, compare) every generated block under ``root``; return ``file: block`` of those that differ."""
+    root = Path(root)
+    results = root / "docs" / "results"
+    changed = []
+    for path in sorted([*(root / "docs").glob("*.md"), root / "README.md"]):
+        if not path.exists():
+            continue
+        text = path.read_text(encoding="utf-8")
+
+        def fill(m: re.Match) -> str:
+            name = m.group("name")
+            if name not in GENERATORS:
+                raise SystemExit(f"plasticrl: error: {path}: unknown generated table {name!r}; known: {', '.join(GENERATORS)}")
+            body = GENERATORS[name](results).rstrip("\n") + "\n"
+            if body != m.group("body"):
+                changed.append(f"{path.relative_to(root)}: {name}")
+            return m.group(1) + body + m.group(4)
+
+        new = BLOCK.sub(fill, text)
+        if new != text and not check:
+            path.write_text(new, encoding="utf-8")
+    return changed
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m plasticrl.report.docs", description=__doc__.splitlines()[0])
+    ap.add_argument("--root", default=".", help="the checkout (holding docs/ and README.md)")
+    ap.add_argument("--check", action="store_true", help="only report blocks that differ from their summaries (exit 1)")
+    args = ap.parse_args(argv)
+    changed = redraw(Path(args.root), args.check)
+    for c in changed:
+        print(("differs: " if args.check else "redrawn: ") + c)
+    if not changed:
+        print("every generated table matches its committed summary")
+    return 1 if (args.check and changed) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

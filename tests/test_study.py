@@ -1,0 +1,68 @@
+"""The study's summaries: the criterion that picks the default, the readings table, the docs' generated tables."""
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from plasticrl.report import docs, study
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cells(values):
+    """Cells from {(reading, task): [test_final per seed]}; Gen 0 fixed."""
+    rows = []
+    for (reading, task), finals in values.items():
+        for seed, v in enumerate(finals):
+            rows.append({"task": task, "reading": reading, "scale": "paper", "seed": seed, "test_final": v, "test_gen0": -200.0})
+    return pd.DataFrame(rows)
+
+
+def test_default_is_the_smallest_worst_task_gap_and_departures_are_not_candidates():
+    # gaps to Table 2's Gen 100 (mountain car -104, acrobot -74) of the median over seeds:
+    # A: 1% / 50%; B: 20% / 30%; sync (a departure): 0% / 0%
+    c = cells({("A", "mountain_car"): [-105.04, -105.04, -300.0], ("A", "acrobot"): [-111.0, -111.0, -50.0],
+               ("B", "mountain_car"): [-124.8] * 3, ("B", "acrobot"): [-96.2] * 3,
+               ("sync", "mountain_car"): [-104.0] * 3, ("sync", "acrobot"): [-74.0] * 3})
+    default, crit, profile = study.choose(c, min_seeds=3)
+    assert default == "B" and list(crit["reading"]) == ["B", "A"]
+    assert crit.set_index("reading").loc["A", "worst"] == pytest.approx(0.5)
+    assert profile == {"Mountain Car": "A", "Acrobot": "B"}
+    # a reading short of seeds on a task is no candidate
+    fewer = c[~((c["reading"] == "B") & (c["seed"] == 2))]
+    assert study.choose(fewer, min_seeds=3)[0] == "A"
+
+
+def test_readings_table_median_min_max_and_budget_columns():
+    c = cells({("A", "mountain_car"): [-100.0, -120.0, -110.0]})
+    c = pd.concat([c, c.assign(scale="3 x 100, cap 2000", task="cart_pole", test_final=[200.0, 2000.0, 2000.0])])
+    t = study.readings_table(c).set_index(["reading", "column"])
+    assert t.loc[("A", "Mountain Car"), ["median", "min", "max", "seeds"]].tolist() == [-110.0, -120.0, -100.0, 3]
+    assert ("A", "Cart Pole (3 x 100, cap 2000)") in t.index
+    md = study.readings_markdown(c)
+    assert "-110.0 [-120.0, -100.0] (3)" in md and "Cart Pole (3 x 100, cap 2000)" in md
+
+
+def test_scale_label():
+    row = {"evolution_trials": 10, "generations": 100, "test_trials": 30}
+    assert study.scale_label(row, 1000, 1000) == "paper"
+    assert study.scale_label({**row, "evolution_trials": 3}, 2000, 100000) == "3 x 100, cap 2000"
+
+
+def test_docs_generated_tables_match_the_committed_summaries():
+    assert docs.redraw(ROOT, check=True) == []
+
+
+def test_docs_check_finds_a_stale_table(tmp_path):
+    (tmp_path / "docs" / "results" / "study").mkdir(parents=True)
+    cells({("default", "mountain_car"): [-104.0]}).assign(
+        run="x", evolution_trials=10, generations=100, train_fitness=-100.0, test_final_min_trial=-104.0,
+        test_final_max_trial=-104.0, test_trials=30, branches_final=1, wall_s=1.0, command="plasticrl"
+    ).to_csv(tmp_path / "docs" / "results" / "study" / "cells.csv", index=False)
+    doc = tmp_path / "docs" / "a.md"
+    doc.write_text("x\n<!-- generated: study/readings -->\nstale\n<!-- /generated -->\ny\n")
+    assert docs.redraw(tmp_path, check=True) == ["docs/a.md: study/readings"]
+    assert "stale" in doc.read_text()  # check writes nothing
+    assert docs.redraw(tmp_path) == ["docs/a.md: study/readings"]
+    assert "-104.0 (1)" in doc.read_text() and doc.read_text().startswith("x\n") and docs.redraw(tmp_path, check=True) == []

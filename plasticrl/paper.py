@@ -36,7 +36,7 @@ AGENT_LABELS: dict[str, str] = {
     "sarsa_full": "SARSA (full)",
     "sarsa_partial": "SARSA (partial)",
     "rule_paper": "Rule (Table 4 weights)",
-    "sarsa_full_replacing": "SARSA (full, replacing traces)",
+    "sarsa_full_replacing": "SARSA (full, replacing traces, no collisions)",
 }
 
 #: Which paper column an agent is compared against (identity unless listed).

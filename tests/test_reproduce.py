@@ -53,7 +53,7 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     # full-state SARSA with replacing traces: its own folder and label, reported beside "SARSA (full)"
     replacing = pd.read_parquet(sweep / "mountain_car" / "sarsa_full_replacing" / "online.parquet")
     assert set(replacing["agent"]) == {"sarsa_full_replacing"} and len(replacing) == 2 * 12
-    assert "| SARSA (full, replacing traces) |" in (sweep / "report.md").read_text()
+    assert "| SARSA (full, replacing traces, no collisions) |" in (sweep / "report.md").read_text()
     assert not (sweep / "cart_pole" / "sarsa_full_replacing").exists()  # not in cart pole's parts
     # rerunning resumes: every part is found done, nothing is recomputed
     again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)

@@ -132,6 +132,9 @@ def test_tie_break_is_uniform_and_greedy_otherwise():
     ("ns_mountain_car", "full", {}, 3),  # epsilon = 0.05
     ("ns_mountain_car", "full", {"traces": "replacing"}, 4),
     ("cart_pole", "full", {"q_init": 1000.0, "epsilon": 0.0}, 3),  # optimistic start, positive rewards
+    ("mountain_car", "full", {"index": "exact"}, 10),  # collision-free: the reference keys weights by tile coordinates
+    ("mountain_car", "full", {"index": "exact", "traces": "replacing"}, 10),
+    ("acrobot", "partial", {"index": "exact"}, 2),
 ])
 def test_kernel_equals_plain_python_reference(name, obs, over, episodes):
     task, s = task_and_settings(name, obs)
@@ -222,3 +225,28 @@ def test_optimistic_start_drives_exploration_on_cart_pole():
     R1, _ = run_sarsa(task, {**greedy, "q_init": 1000.0}, 1, 40, seed=1)
     assert len(set(R0[0, 5:].tolist())) == 1  # stuck on one trajectory
     assert R1[0, 20:].mean() > 2 * R0[0, 20:].mean()
+
+
+def test_exact_index_one_slot_per_tile_and_a_full_table_is_an_error():
+    from plasticrl.sarsa.reference import tile_coordinates
+    from plasticrl.sarsa.tiles import RNDSEQ, tiles_per_action_exact
+
+    rng = np.random.default_rng(0)
+    memory, n_t, n_a, n_f = 8192, 8, 3, 2  # more slots than the 17 x 17 x 8 x 3 tiles of [0, 16]^2
+    keys = np.empty((memory, n_f + 2), dtype=np.int64)
+    used = np.zeros(memory, dtype=np.bool_)
+    key = np.empty(n_f + 2, dtype=np.int64)
+    slot_of = {}
+    out = np.empty((n_a, n_t), dtype=np.int64)
+    for _ in range(300):
+        x = rng.uniform(0, 16, n_f)
+        assert tiles_per_action_exact(x, n_f, n_a, n_t, memory, RNDSEQ, keys, used, key, out)
+        for a in range(n_a):
+            for j, c in enumerate(tile_coordinates(list(x), [a], n_t)):
+                assert slot_of.setdefault(c, out[a, j]) == out[a, j]  # the same tile, the same slot
+    assert len(set(slot_of.values())) == len(slot_of)  # different tiles, different slots
+    task, s = task_and_settings("mountain_car", "full")
+    with pytest.raises(ConfigError, match="agent.memory: 100 slots are too few"):
+        run_sarsa(task, {**s, "index": "exact"}, 2, 2, seed=1, memory=100)
+    with pytest.raises(ConfigError, match="agent.settings.index: must be one of"):
+        run_sarsa(task, {**s, "index": "iht"}, 1, 1, seed=1)

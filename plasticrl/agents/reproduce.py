@@ -4,7 +4,8 @@ Parts (``reproduction.parts``, from ``conf/reproduction/<task>.yaml``): ``evolve
 of the gen-0 and best rules, :mod:`.evolve`, once per seed: ``agent.seeds`` runs with seeds ``seed``,
 ``seed + 1``, ...; the first in ``evolve/``, the others in ``evolve_s<seed>/``), ``paper`` (Table 4's rule), ``sarsa_full`` /
 ``sarsa_partial`` (the baseline), ``sarsa_full_replacing`` (full-state SARSA with Sutton's replacing
-traces, the variant whose numbers match the paper's; reported beside "SARSA (full)"),
+traces and a collision-free tile index, the variant whose numbers match the paper's; its own column
+beside the paper's stated "SARSA (full)"),
 ``generalisation`` (Figure 2B: the evolved NS rule on ``reproduction.generalisation``'s schedule) and
 ``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
 and training resumes from its checkpoint, so a rerun continues where the last one stopped. The report
@@ -57,8 +58,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         if part in parts:
             obs = part.split("_")[1]
             settings = OmegaConf.to_container(cfg.sarsa[obs], resolve=True)
-            if part == "sarsa_full_replacing":
-                settings["traces"] = "replacing"
+            if part == "sarsa_full_replacing":  # Sutton's replacing traces and no hash collisions
+                settings["traces"], settings["index"] = "replacing", "exact"
             sarsa[part] = (build_task(cfg.task, obs), SarsaSettings.from_mapping(settings))
     if "generalisation" in parts:
         require("evolve" in parts, "agent.parts", "'generalisation' tests the evolved rule: list 'evolve' before it")

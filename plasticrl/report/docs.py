@@ -85,7 +85,20 @@ def _cells_listing(results: Path) -> str:
     return to_markdown(show)
 
 
+def _sarsa_index(results: Path) -> str:
+    t = pd.read_csv(Path(results) / "sarsa_index" / "summary.csv")
+    rows = []
+    for (traces, index), g in t.groupby(["traces", "index"], sort=True):
+        g = g.sort_values("seed")
+        rows.append({"traces": traces, "tile index": index,
+                     **{f"seed {int(r.seed)}": f"{r.mean:.1f} ± {r.se:.2f}" for r in g.itertuples()},
+                     "median settle episode": " / ".join(f"{v:g}" for v in g["settle_median"]),
+                     "paper": "−103.6"})
+    return to_markdown(pd.DataFrame(rows))
+
+
 GENERATORS = {
+    "sarsa/index": _sarsa_index,
     "study/readings": lambda res: readings_markdown(study_cells(res)),
     "study/gen0": lambda res: readings_markdown(study_cells(res), "test_gen0"),
     "study/choice": _choice,

@@ -38,11 +38,17 @@ Traces are a sparse list (Sutton's ``nonzero_traces``): a trace that decays belo
 
 ``traces: replacing`` (not in Table 3; default ``accumulating``, the paper's statement) switches to
 Sutton's demo: ``e_f = 1`` for the active features and the other actions' traces of ``s`` cleared.
-Measured (30 trials x 1000 episodes, mean of the last 200, mountain car full state): accumulating
--123.5, converged by episode ~100; replacing -105.7, converged by episode ~345 -- the paper reports
--103.6 "at episode 345", which suggests its port of Sutton's code kept replacing traces.
+``index: exact`` (not in the paper) replaces Sutton's hashing (``hash_UNH`` sums table entries, so
+distinct tiles can share a slot however large ``memory`` is) by a collision-free table: each tile's
+coordinate vector takes its own slot (:func:`.tiles.tiles_per_action_exact`). Measured
+(docs/results/sarsa_index/summary.csv; 30 trials x 1000 episodes, mean of the last 200 +- the standard
+error over trials, mountain car full state, seeds 0 / 1): accumulating hashed -123.5 / -122.8,
+accumulating exact -115.2 / -121.9, replacing hashed -105.7 / -107.3, replacing exact -103.4 / -103.6
+(+-0.34): the paper's -103.6 needs replacing traces and no collisions; the paper states accumulating.
+With replacing traces the median trial settles (every later return within 2% of its last-200 mean) at episode 102.5-130.5.
 
-Memory per trial: ``memory`` float64 weights (8 MB) and an int32 feature -> trace-slot map (4 MB).
+Memory per trial: ``memory`` float64 weights (8 MB) and an int32 feature -> trace-slot map (4 MB);
+with ``index: exact`` also the table of tile coordinates (``memory`` x (2d + 3) int64).
 
 Actions: epsilon-greedy; with probability ``epsilon`` a uniform action, else the argmax of ``Q``
 with ties broken uniformly at random. All draws come from the trial's SplitMix64 stream
@@ -61,7 +67,7 @@ from ..envs.core import MAX_STATE, env_reset, env_step, observe
 from ..errors import ConfigError, require
 from ..policy import argmax_tiebreak
 from ..rng import next_u64, randint, stream_seed
-from .tiles import RNDSEQ, tiles_per_action
+from .tiles import tiles_per_action_exact, RNDSEQ, tiles_per_action
 
 MIN_TRACE = 0.01
 TRACE_CAP = 10_000
@@ -235,18 +241,34 @@ class SarsaParams(NamedTuple):
     trace_cap: int
     min_trace: float
     w_init: float  # q_init / nT
+    exact: bool  # collision-free tile index (index: exact) instead of Sutton's hashing
+
+
+@njit(cache=True, inline="always")
+def _tiles(exact, fl, nf, n_actions, n_tilings, memory, rndseq, keys, used, key, F):
+    """The tiles of each action: Sutton's hashing, or the collision-free table (False when it is full)."""
+    if exact:
+        return tiles_per_action_exact(fl, nf, n_actions, n_tilings, memory, rndseq, keys, used, key, F)
+    tiles_per_action(fl, nf, n_actions, n_tilings, memory, rndseq, F)
+    return True
 
 
 @njit(cache=True)
 def run_trial(task, agent, n_episodes, seed, returns, steps):
-    """One SARSA(lambda) trial; writes ``returns[e]`` and ``steps[e]`` for each episode ``e``."""
+    """One SARSA(lambda) trial; writes ``returns[e]`` and ``steps[e]`` for each episode ``e``.
+
+    Returns False (the rest of ``returns`` NaN) if the collision-free table ran out of slots."""
     family, levels, block, max_steps = task.family, task.levels, task.block, task.max_steps
     obs_idx, obs_center, obs_half, n_actions = task.obs_idx, task.obs_center, task.obs_half, task.n_actions
     step, gamma, lam, epsilon = agent.step, agent.gamma, agent.lam, agent.epsilon
     n_tilings, n_intervals, window, window_action = agent.n_tilings, agent.n_intervals, agent.window, agent.window_action
     replacing, memory, rndseq, w_init = agent.replacing, agent.memory, agent.rndseq, agent.w_init
-    trace_cap, min_trace = agent.trace_cap, agent.min_trace
+    trace_cap, min_trace, exact = agent.trace_cap, agent.min_trace, agent.exact
     d = obs_idx.shape[0]
+    n_key = 2 * d + 3  # the most floats (2d + 1) and the tiling and action
+    keys = np.empty((memory if exact else 1, n_key), dtype=np.int64)
+    used = np.zeros(memory if exact else 1, dtype=np.bool_)
+    key = np.empty(n_key, dtype=np.int64)
     W = np.full(memory, w_init)
     pos = np.full(memory, -1, dtype=np.int32)
     tr_f = np.empty(trace_cap, dtype=np.int64)
@@ -272,7 +294,9 @@ def run_trial(task, agent, n_episodes, seed, returns, steps):
             prev[i] = obs[i]
         prev_a = 0.5 * (n_actions - 1)
         nf = load_floats(obs, prev, prev_a, window, window_action, n_intervals, n_actions, fl)
-        tiles_per_action(fl, nf, n_actions, n_tilings, memory, rndseq, F)
+        if not _tiles(exact, fl, nf, n_actions, n_tilings, memory, rndseq, keys, used, key, F):
+            returns[ep:] = np.nan
+            return False
         q_values(W, F, Q)
         a = select_action(Q, epsilon, rng)
         total = 0.0
@@ -286,7 +310,9 @@ def run_trial(task, agent, n_episodes, seed, returns, steps):
             observe(state, obs_idx, obs_center, obs_half, obs)
             if not done:
                 nf = load_floats(obs, prev, float(a), window, window_action, n_intervals, n_actions, fl)
-                tiles_per_action(fl, nf, n_actions, n_tilings, memory, rndseq, Fn)
+                if not _tiles(exact, fl, nf, n_actions, n_tilings, memory, rndseq, keys, used, key, Fn):
+                    returns[ep:] = np.nan
+                    return False
             a_next = sarsa_learn(W, tr_f, tr_e, pos, tr_n, tr_min, F, a, r, done, Fn, Q,
                                  step, gamma, lam, epsilon, replacing, rng)
             if done or t >= max_steps:
@@ -295,20 +321,24 @@ def run_trial(task, agent, n_episodes, seed, returns, steps):
             F, Fn = Fn, F
         returns[ep] = total
         steps[ep] = t
+    return True
 
 
 @njit(parallel=True, cache=True)
-def run_sarsa_trials(task, agent, n_trials, n_episodes, seed, returns, steps):
-    """``n_trials`` independent trials (``prange``); trial ``k`` uses ``stream_seed(seed, 0, k)``."""
+def run_sarsa_trials(task, agent, n_trials, n_episodes, seed, returns, steps, ok):
+    """``n_trials`` independent trials (``prange``); trial ``k`` uses ``stream_seed(seed, 0, k)``;
+    ``ok[k]`` is False if its collision-free table ran out of slots."""
     for k in prange(n_trials):
-        run_trial(task, agent, n_episodes, stream_seed(seed, 0, k), returns[k], steps[k])
+        ok[k] = run_trial(task, agent, n_episodes, stream_seed(seed, 0, k), returns[k], steps[k])
 
 
 # --------------------------------------------------------------------------- Python face
 
-_KEYS = ("alpha", "gamma", "lambda_", "epsilon", "tilings", "intervals", "window", "window_action", "traces", "q_init")
+_KEYS = ("alpha", "gamma", "lambda_", "epsilon", "tilings", "intervals", "window", "window_action", "traces", "q_init",
+         "index")
 _REQUIRED = _KEYS[:7]
 TRACE_KINDS = ("accumulating", "replacing")
+INDEX_KINDS = ("hashed", "exact")
 _PREFIX = "agent.settings"
 
 
@@ -326,6 +356,7 @@ class SarsaSettings:
     window_action: bool = True
     traces: str = "accumulating"  # the paper's; "replacing" (Sutton's demo) for comparison only
     q_init: float = 0.0  # initial Q(s, a) of every pair; the weights start at q_init / tilings
+    index: str = "hashed"  # Sutton's hash_UNH into `memory` slots (tiles may share one) | exact: one slot per tile
 
     @property
     def step(self) -> float:
@@ -336,7 +367,7 @@ class SarsaSettings:
         """The kernels' view of these settings with a hashed table of ``memory`` weights."""
         return SarsaParams(self.step, self.gamma, self.lambda_, self.epsilon, self.tilings, self.intervals, self.window,
                            self.window_action, self.traces == "replacing", int(memory), RNDSEQ, TRACE_CAP, MIN_TRACE,
-                           self.q_init / self.tilings)
+                           self.q_init / self.tilings, self.index == "exact")
 
     @classmethod
     def from_mapping(cls, settings: Mapping) -> "SarsaSettings":
@@ -382,7 +413,9 @@ class SarsaSettings:
         traces = "accumulating" if traces is None else traces
         require(traces in TRACE_KINDS, f"{_PREFIX}.traces", f"must be one of {list(TRACE_KINDS)}, got {traces!r}")
         q_init = num("q_init") if settings.get("q_init") is not None else 0.0
-        return cls(alpha, gamma, lam, eps, tilings, intervals, window, bool(wa), str(traces), q_init)
+        index = settings.get("index") or "hashed"
+        require(index in INDEX_KINDS, f"{_PREFIX}.index", f"must be one of {list(INDEX_KINDS)}, got {index!r}")
+        return cls(alpha, gamma, lam, eps, tilings, intervals, window, bool(wa), str(traces), q_init, str(index))
 
 
 def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, seed: int,
@@ -399,6 +432,10 @@ def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, see
     require(isinstance(memory, (int, np.integer)) and 1 <= memory <= 2**31 - 1, "agent.memory", f"must be an integer in [1, 2^31 - 1], got {memory!r}")
     returns = np.zeros((int(n_trials), int(n_episodes)))
     steps = np.zeros((int(n_trials), int(n_episodes)), dtype=np.int64)
+    ok = np.ones(int(n_trials), dtype=np.bool_)
     run_sarsa_trials(task.params, s.params(memory), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64),
-                     returns, steps)
+                     returns, steps, ok)
+    if not ok.all():
+        raise ConfigError("agent.memory", f"{memory} slots are too few for the collision-free tile index (index: exact) "
+                          f"in {int((~ok).sum())} of {int(n_trials)} trials; raise agent.memory")
     return returns, steps

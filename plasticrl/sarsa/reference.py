@@ -68,8 +68,8 @@ def hash_unh(coordinates, memory, table=None, increment=449):
     return total % memory
 
 
-def tiles(floats, ints, num_tilings, memory, table=None):
-    """Sutton's ``GetTiles``: the ``num_tilings`` tile indices of the scaled ``floats`` and ``ints``."""
+def tile_coordinates(floats, ints, num_tilings):
+    """The ``num_tilings`` coordinate vectors (tuples) that Sutton's ``GetTiles`` hashes: each names one tile."""
     qstate = [int(math.floor(x * num_tilings)) for x in floats]
     base = [0] * len(floats)
     out = []
@@ -80,15 +80,21 @@ def tiles(floats, ints, num_tilings, memory, table=None):
             base[i] += 1 + 2 * i
         coordinates.append(j)
         coordinates.extend(int(v) for v in ints)
-        out.append(hash_unh(coordinates, memory, table))
+        out.append(tuple(coordinates))
     return out
+
+
+def tiles(floats, ints, num_tilings, memory, table=None):
+    """Sutton's ``GetTiles``: the ``num_tilings`` tile indices of the scaled ``floats`` and ``ints``."""
+    return [hash_unh(c, memory, table) for c in tile_coordinates(floats, ints, num_tilings)]
 
 
 class ReferenceSarsa:
     """SARSA(lambda), one trial's learner; ``begin`` at an episode's start, then ``step`` per transition."""
 
     def __init__(self, n_actions, alpha, gamma, lambda_, epsilon, tilings, intervals, window,
-                 window_action=True, traces="accumulating", memory=10**6, min_trace=0.01, rng=None, q_init=0.0):
+                 window_action=True, traces="accumulating", memory=10**6, min_trace=0.01, rng=None, q_init=0.0,
+                 index="hashed"):
         self.n_actions = n_actions
         self.step_size = alpha / tilings
         self.gamma, self.lam, self.epsilon = gamma, lambda_, epsilon
@@ -96,6 +102,7 @@ class ReferenceSarsa:
         self.window, self.window_action = window, window_action
         self.replacing = traces == "replacing"
         self.memory, self.min_trace = memory, min_trace
+        self.exact = index == "exact"  # a weight per coordinate tuple (the dict is the collision-free table)
         self.rng = rng
         self.w0 = q_init / tilings  # every weight starts here (stored lazily: absent key = w0)
         self.w = {}
@@ -111,6 +118,8 @@ class ReferenceSarsa:
 
     def _features(self, obs, prev_obs, prev_action):
         fl = self._floats(obs, prev_obs, prev_action)
+        if self.exact:
+            return [tile_coordinates(fl, [a], self.tilings) for a in range(self.n_actions)]
         return [tiles(fl, [a], self.tilings, self.memory) for a in range(self.n_actions)]
 
     def _q(self, feats):
@@ -180,6 +189,7 @@ def reference_run_trial(task, settings, n_episodes, seed, trial=0, memory=10**6,
     agent = ReferenceSarsa(task.n_actions, s["alpha"], s["gamma"], s["lambda_"], s["epsilon"], s["tilings"],
                            s["intervals"], s["window"], s.get("window_action", True),
                            s.get("traces", "accumulating"), memory=memory, q_init=float(s.get("q_init") or 0.0),
+                           index=s.get("index") or "hashed",
                            rng=SplitMix64(SplitMix64.stream_seed(seed, 0, trial)))
     state = np.zeros(MAX_STATE)
     returns, steps = [], []

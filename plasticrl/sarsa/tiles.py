@@ -82,3 +82,54 @@ def tiles_per_action(floats, n_floats, n_actions, n_tilings, memory, rndseq, out
         s = _tiling_sum(floats, n_floats, n_tilings, j, rndseq)
         for a in range(n_actions):
             out[a, j] = _mod(s + rndseq[_mod(a + pos_a, RNDSEQ_SIZE)], memory)
+
+
+# --------------------------------------------------------------------------- collision-free index
+
+
+@njit(cache=True)
+def _probe(keys, used, key, n_key, start, memory):
+    """The slot of the tile ``key[:n_key]``: the first slot from ``start`` on (cyclically) that holds this
+    key, or the first empty one, which then takes it (open addressing with linear probing, so two
+    different tiles never share a slot). -1 when the table is full."""
+    slot = start
+    for _ in range(memory):
+        if not used[slot]:
+            used[slot] = True
+            for i in range(n_key):
+                keys[slot, i] = key[i]
+            return slot
+        same = True
+        for i in range(n_key):
+            if keys[slot, i] != key[i]:
+                same = False
+                break
+        if same:
+            return slot
+        slot += 1
+        if slot == memory:
+            slot = 0
+    return -1
+
+
+@njit(cache=True)
+def tiles_per_action_exact(floats, n_floats, n_actions, n_tilings, memory, rndseq, keys, used, key, out):
+    """Like :func:`tiles_per_action`, with a collision-free index (``sarsa index: exact``): each tile's
+    coordinate vector ``[coord_0 .. coord_{F-1}, j, a]`` (what Sutton's code hashes) is stored in the
+    table at the slot it first takes, probing from its hashed slot, so ``out[a, j]`` names exactly one
+    tile. Returns False if the table (``memory`` slots) is full."""
+    pos_a = HASH_INCREMENT * (n_floats + 1)
+    n_key = n_floats + 2
+    ok = True
+    for j in range(n_tilings):
+        s = _tiling_sum(floats, n_floats, n_tilings, j, rndseq)
+        for i in range(n_floats):
+            q = np.int64(np.floor(floats[i] * n_tilings))
+            key[i] = q - _mod(q - j * (1 + 2 * i), n_tilings)
+        key[n_floats] = j
+        for a in range(n_actions):
+            key[n_floats + 1] = a
+            slot = _probe(keys, used, key, n_key, _mod(s + rndseq[_mod(a + pos_a, RNDSEQ_SIZE)], memory), memory)
+            out[a, j] = slot
+            ok = ok and slot >= 0
+    return ok

@@ -221,12 +221,14 @@ def choice_markdown(cells: pd.DataFrame, min_seeds: int = 1) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_study(root: Path, out: Path | None = None, cells: pd.DataFrame | None = None) -> Path:
-    """``study.md``, ``cells.csv`` and ``readings.csv`` for the study under ``root`` (into ``out``, default ``root``)."""
-    root = Path(root)
-    out = Path(out or root)
+def write_study(roots, out: Path | None = None, cells: pd.DataFrame | None = None) -> Path:
+    """``study.md``, ``cells.csv`` and ``readings.csv`` for the study under ``roots`` (one folder or several;
+    into ``out``, default the first)."""
+    roots = [Path(roots)] if isinstance(roots, (str, Path)) else [Path(r) for r in roots]
+    root = ", ".join(map(str, roots))
+    out = Path(out or roots[0])
     out.mkdir(parents=True, exist_ok=True)
-    cells = collect(root) if cells is None else cells
+    cells = pd.concat([collect(r) for r in roots], ignore_index=True) if cells is None else cells
     cells.to_csv(out / "cells.csv", index=False)
     readings_table(cells).to_csv(out / "readings.csv", index=False)
     text = ["# Study: readings x tasks x seeds", "",
@@ -252,10 +254,10 @@ def main(argv=None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m plasticrl.report.study", description="the study's tables from its run folders")
-    ap.add_argument("root", help="a study folder (<task>/<reading>/s<seed>/ cells), e.g. outputs/study")
-    ap.add_argument("out", nargs="?", help="where to write study.md, cells.csv, readings.csv (default: root)")
+    ap.add_argument("roots", nargs="+", help="study folders (<task>/<reading>/s<seed>/ cells), e.g. outputs/study")
+    ap.add_argument("--out", help="where to write study.md, cells.csv, readings.csv (default: the first folder)")
     args = ap.parse_args(argv)
-    print(write_study(Path(args.root), Path(args.out) if args.out else None))
+    print(write_study(args.roots, Path(args.out) if args.out else None))
     return 0
 
 

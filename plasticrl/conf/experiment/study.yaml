@@ -6,6 +6,7 @@
 # whose tables exist with the same settings is skipped, one that stopped continues from its checkpoint.
 # Narrow or widen the grid on the command line (Hydra's sweep syntax), e.g.
 #   plasticrl +experiment=study task=cart_pole,ns_mountain_car +reading=default,onehot3 seed=0,1
+# Readings (conf/reading/): default, bias_first, input_major, onehot3; departures from Section 3.5: expected, horizon, sync.
 # Parallel local jobs: hydra/launcher=local threads=1 (joblib); a cluster: hydra/launcher=slurm.
 # After the sweep the readings table is written (plasticrl.report.study): outputs/study/study.md, study.csv.
 evaluation:

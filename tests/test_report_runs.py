@@ -63,6 +63,10 @@ def test_rule_vs_sarsa_per_run_against_scipy_with_direction_and_effect():
     assert stats.mannwhitneyu(x_ep, np.repeat(y, 2), alternative="two-sided").pvalue < p
     one = rule_vs_sarsa(runs_online([-100.0]), last=2).iloc[0]
     assert one["direction"] == "ours better" and one["effect"] == 1.0
+    assert one["p_floor"] == pytest.approx(stats.mannwhitneyu(np.arange(30) + 30, np.arange(30)).pvalue)
+    assert one["p_floor"] < 0.001
+    few = rule_vs_sarsa(runs_online([-100.0], trials=5), last=2).iloc[0]
+    assert few["direction"] == "not significant" and few["p_floor"] == pytest.approx(2 / 252)  # exact: 2 / C(10, 5)
 
 
 def test_rank_biserial_closed_form():

@@ -355,6 +355,11 @@ def write_report(
                   "over all trials (e.g. 30 × 200 values per side), correlated within a trial, so its p-values "
                   "are optimistic (median over runs).", "",
                   to_markdown(_tests_display(tests))]
+        floor = float(tests["p_floor"].max())
+        if floor >= paper.PAPER_P_BOUND:
+            lines += [f"With this many test trials a per-run test cannot reach p < {paper.PAPER_P_BOUND:g}: its smallest "
+                      f"possible p (every trial of one side above every trial of the other) is {format_p(floor)}; "
+                      "the paper's 30 test trials per side allow it.", ""]
     lines += ["### Comparison with the paper", ""]
     lines += [f"{text}\n" for text in task_summaries(long, tests)] or ["No online results to compare.\n"]
 

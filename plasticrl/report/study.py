@@ -36,7 +36,8 @@ CELL_COLUMNS = ("task", "reading", "scale", "seed", "run", "evolution_trials", "
 #: Readings that depart from Section 3.5's protocol (not only a reading of what it leaves open).
 DEPARTURES = {"expected": "fitness: exact expectation over tie-break branches (Section 3.5 samples trials)",
               "sync": "synchronous rule (Section 5's z^-n), not the paper's ordered update",
-              "horizon": "fitness over 30 episodes, last 10 (Section 3.5: 10, last 3)"}
+              "horizon": "fitness over 30 episodes, last 10 (Section 3.5: 10, last 3)",
+              "sync_horizon": "sync and horizon together", "sync_expected": "sync and expected together"}
 
 
 def cell_command(run_dir: Path, task: str, reading: str, seed: int) -> str:

@@ -182,7 +182,8 @@ def rule_vs_sarsa(online_df: pd.DataFrame, *, last: int | None = None, bound: fl
     Columns: ``task``, ``sarsa``, ``runs``, ``ours`` (median over runs), ``sarsa_value``, ``better`` /
     ``worse`` (runs with p < ``bound`` in that direction), ``effect`` / ``effect_min`` / ``effect_max``,
     ``p_runs`` / ``p_runs_max`` (median and largest per-run p), ``p_pooled`` (median pooled-episode p),
-    and ``direction``, a sentence.
+    ``p_floor`` (the smallest per-run p these sample sizes allow: fully separated samples) and
+    ``direction``, a sentence.
     """
     rows_ep = last_episode_rows(online_df, last)
     means = _trial_means(rows_ep)
@@ -208,7 +209,8 @@ def rule_vs_sarsa(online_df: pd.DataFrame, *, last: int | None = None, bound: fl
                 ep = ep if r is None else ep[ep[run_col].astype(str) == r]
                 u, p = mann_whitney(x, y)
                 _, p_ep = mann_whitney(ep["return"].to_numpy(float), y_ep)
-                per.append((float(x.mean()), rank_biserial(u, x.size, y.size), p, p_ep))
+                _, floor = mann_whitney(np.arange(x.size) + y.size, np.arange(y.size))  # fully separated samples
+                per.append((float(x.mean()), rank_biserial(u, x.size, y.size), p, p_ep, floor))
             ours = [v[0] for v in per]
             eff = [v[1] for v in per]
             ps = [v[2] for v in per]
@@ -224,6 +226,7 @@ def rule_vs_sarsa(online_df: pd.DataFrame, *, last: int | None = None, bound: fl
                 "task": task, "sarsa": sarsa, "runs": n, "ours": spread(ours)[0], "sarsa_value": float(y.mean()),
                 "better": better, "worse": worse, "effect": e_med, "effect_min": e_lo, "effect_max": e_hi,
                 "p_runs": spread(ps)[0], "p_runs_max": spread(ps)[2], "p_pooled": spread([v[3] for v in per])[0],
+                "p_floor": max(v[4] for v in per),
                 "direction": direction,
             })
     return categorise(pd.DataFrame(out))

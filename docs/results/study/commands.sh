@@ -17,10 +17,13 @@ $PL +experiment=study task=cart_pole +reading=default,onehot3,sync,bias_first se
     hydra.sweep.dir=outputs/study_reduced
 $PL +experiment=study task=ns_mountain_car +reading=default,onehot3,sync,bias_first seed=0 evolution.trials=1 evolution.generations=20 \
     hydra.sweep.dir=outputs/study_reduced
-# 3. seeds 3 and 4 of mountain car and acrobot (expected, the costly departure, left out)
+# 3. issue "synchronous rules": does a fitness that sees more close sync's train/test gap?
+$PL +experiment=study seed=0 +reading=sync_horizon,sync_expected
+# 4. seeds 3 and 4 of mountain car and acrobot (expected, the costly departure, left out)
 $PL +experiment=study seed=3,4 +reading=default,bias_first,input_major,onehot3,sync
-# 4. more seeds of the reduced cells
+# 5. more seeds of the reduced cells, then of the sync fitness variants
 $PL +experiment=study task=cart_pole +reading=default,onehot3,sync,bias_first seed=1,2 evolution.trials=3 task.max_steps=2000 \
     hydra.sweep.dir=outputs/study_reduced
 $PL +experiment=study task=ns_mountain_car +reading=default,onehot3,sync,bias_first seed=1,2 evolution.trials=1 evolution.generations=20 \
     hydra.sweep.dir=outputs/study_reduced
+$PL +experiment=study seed=1,2 +reading=sync_horizon,sync_expected

@@ -1,3 +1,3 @@
 # What `make reproduce` runs for cart_pole (conf/agent/reproduce.yaml) and the reduced budget of `make reproduce-quick`.
 parts: [evolve, paper, sarsa_full, sarsa_partial]
-quick: {evolution_trials: 2, generations: 5, test_trials: 5, max_steps: 1000}
+quick: {evolution_trials: 2, generations: 20, test_trials: 10, max_steps: 1000}

@@ -65,6 +65,21 @@ def options(group: str, config_dir: str | None = None) -> list[str]:
     return sorted({p.stem for d in dirs for p in (d / group).glob("*.yaml")})
 
 
+def reading_overlay(name: str, key: str = "reading", config_dir: str | None = None) -> DictConfig:
+    """What ``+reading=<name>`` adds to a config, as a config to merge (its defaults list, then itself).
+
+    For the reproduction's per-task profile, applied to an already composed config. ``key`` names the
+    setting in errors."""
+    allowed = options("reading", config_dir)
+    if name not in allowed:
+        raise ConfigError(key, f"unknown reading {name!r}; allowed: {', '.join(allowed)}")
+    dirs = ([Path(config_dir)] if config_dir else []) + [Path(CONF_DIR)]
+    path = next(d / "reading" / f"{name}.yaml" for d in dirs if (d / "reading" / f"{name}.yaml").exists())
+    node = OmegaConf.load(path)
+    parts = [reading_overlay(str(d), key, config_dir) for d in node.pop("defaults", [])]
+    return OmegaConf.merge(*parts, node) if parts else node
+
+
 def config_int(cfg: DictConfig, key: str, low: int = 1) -> int:
     """``cfg[key]`` as an integer ``>= low``, or a :class:`ConfigError` naming the key."""
     v = OmegaConf.select(cfg, key)

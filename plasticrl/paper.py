@@ -28,7 +28,7 @@ AGENTS: tuple[str, ...] = ("rule_gen0", "rule_final", "sarsa_full", "sarsa_parti
 
 #: Optional extra agents: Table 4's rule (compared with "Rule (Gen 100)") and full-state SARSA with
 #: the replacing traces of Sutton's code (compared with "SARSA (full)"); see docs/semantics.md.
-EXTRA_AGENTS: tuple[str, ...] = ("rule_paper", "sarsa_full_replacing")
+EXTRA_AGENTS: tuple[str, ...] = ("rule_profile_gen0", "rule_profile", "rule_paper", "sarsa_full_replacing")
 
 AGENT_LABELS: dict[str, str] = {
     "rule_gen0": "Rule (Gen 0)",
@@ -36,11 +36,14 @@ AGENT_LABELS: dict[str, str] = {
     "sarsa_full": "SARSA (full)",
     "sarsa_partial": "SARSA (partial)",
     "rule_paper": "Rule (Table 4 weights)",
+    "rule_profile_gen0": "Rule (Gen 0), per-task profile",
+    "rule_profile": "Rule (best), per-task profile",
     "sarsa_full_replacing": "SARSA (full, replacing traces, no collisions)",
 }
 
 #: Which paper column an agent is compared against (identity unless listed).
-PAPER_COLUMN_FOR_AGENT: dict[str, str] = {"rule_paper": "rule_final", "sarsa_full_replacing": "sarsa_full"}
+PAPER_COLUMN_FOR_AGENT: dict[str, str] = {"rule_paper": "rule_final", "sarsa_full_replacing": "sarsa_full",
+                                          "rule_profile_gen0": "rule_gen0", "rule_profile": "rule_final"}
 
 #: Table 2 of the paper: task -> agent -> average return per episode per trial.
 TABLE2: dict[str, dict[str, float]] = {

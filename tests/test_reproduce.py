@@ -36,9 +36,12 @@ def _check_report(root):
     assert "p per run (trial means)" in report and "Table 1" in report
 
 
+PROFILE = ["reproduction.profile=bias_first"]  # every task's profile here (a real one is per task, in reproduction/<task>.yaml)
+
+
 def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     sweep = tmp_path / "quick"
-    res = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)
+    res = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, *PROFILE, env=cli_env)
     assert res.returncode == 0, res.stderr[-3000:]
     assert "report:" in res.stdout
     _check_report(sweep)
@@ -55,8 +58,15 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     assert set(replacing["agent"]) == {"sarsa_full_replacing"} and len(replacing) == 2 * 12
     assert "| SARSA (full, replacing traces, no collisions) |" in (sweep / "report.md").read_text()
     assert not (sweep / "cart_pole" / "sarsa_full_replacing").exists()  # not in cart pole's parts
+    # the per-task profile (bias_first here): its own rows, its runs hidden from the report's search
+    prof = pd.read_parquet(sweep / "acrobot" / "profile" / "online.parquet")
+    assert set(prof["agent"]) == {"rule_profile_gen0", "rule_profile"} and set(prof["reading"]) == {"bias_first"}
+    assert set(prof["seed"]) == {0, 1, 2} and (sweep / "acrobot" / ".profile" / "s2" / "online.parquet").exists()
+    assert runs.loc[("acrobot", "rule_profile"), "runs"] == 3 and not (sweep / "mountain_car_vp" / "profile").exists()
+    text = (sweep / "report.md").read_text()
+    assert "| Rule (best), per-task profile" in text and "Acrobot: `+reading=bias_first`" in text
     # rerunning resumes: every part is found done, nothing is recomputed
-    again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, env=cli_env)
+    again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, *PROFILE, env=cli_env)
     assert again.returncode == 0 and "evolve: done earlier" in again.stdout
     # redrawing from the parquet files alone
     out = tmp_path / "redrawn"

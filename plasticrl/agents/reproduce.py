@@ -6,6 +6,10 @@ of the gen-0 and best rules, :mod:`.evolve`, once per seed: ``agent.seeds`` runs
 ``sarsa_partial`` (the baseline), ``sarsa_full_replacing`` (full-state SARSA with Sutton's replacing
 traces and a collision-free tile index, the variant whose numbers match the paper's; its own column
 beside the paper's stated "SARSA (full)"),
+``profile`` (added after the evolve parts when ``reproduction.profile`` names a reading: the evolved
+cells again under the task's "closest to the paper" reading, a labelled per-task profile, not the
+paper's setting; its runs in ``.profile/s<seed>/``, its table ``profile/online.parquet`` with the agents
+``rule_profile_gen0`` / ``rule_profile`` and the reading in a column),
 ``generalisation`` (Figure 2B: the evolved NS rule on ``reproduction.generalisation``'s schedule) and
 ``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
 and training resumes from its checkpoint, so a rerun continues where the last one stopped. The report
@@ -19,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import config_int
+from ..config import config_int, reading_overlay
 from ..envs import Task, build_task, with_schedule
 from ..errors import require
 from ..io import load_rule, with_run, write_parquet
@@ -30,7 +34,11 @@ from .common import Job, Result, TestSpec, make_simulator, rule_settings, run_te
 from .rule import paper_weights
 from .sarsa import sarsa_online
 
-PARTS = ("evolve", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
+PARTS = ("evolve", "profile", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
+
+
+#: The evolve job's agents under the per-task profile.
+PROFILE_AGENTS = {"rule_gen0": "rule_profile_gen0", "rule_final": "rule_profile"}
 
 
 def generalisation_task(cfg: DictConfig) -> tuple[Task, int]:
@@ -53,6 +61,12 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         for k, s in enumerate(seeds):
             evolve_jobs["evolve" if k == 0 else f"evolve_s{s}"] = evolve.prepare(OmegaConf.merge(cfg, {"seed": s}), task)
         parts[parts.index("evolve"):parts.index("evolve") + 1] = list(evolve_jobs)
+    profile = OmegaConf.select(cfg, "reproduction.profile")
+    profile_jobs = {}
+    if profile is not None and evolve_jobs:
+        pcfg = OmegaConf.merge(cfg, reading_overlay(str(profile), "reproduction.profile"))
+        profile_jobs = {s: evolve.prepare(OmegaConf.merge(pcfg, {"seed": s}), task) for s in seeds}
+        parts.insert(len(evolve_jobs) + parts.index(next(iter(evolve_jobs))), "profile")
     sarsa = {}
     for part in ("sarsa_full", "sarsa_partial", "sarsa_full_replacing"):
         if part in parts:
@@ -74,6 +88,21 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             t0 = time.perf_counter()
             if part in evolve_jobs:
                 lines += evolve_jobs[part].run(d).lines if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
+            elif part == "profile":
+                if not (d / "online.parquet").exists():
+                    frames = []
+                    for s, job in profile_jobs.items():
+                        sub = out / ".profile" / f"s{s}"  # hidden: the report reads profile/online.parquet only
+                        sub.mkdir(parents=True, exist_ok=True)
+                        lines += job.run(sub).lines
+                        frames.append(pd.read_parquet(sub / "online.parquet"))
+                    df = pd.concat(frames, ignore_index=True)
+                    df["agent"] = df["agent"].astype(str).map(PROFILE_AGENTS).astype("category")
+                    df["reading"] = pd.Categorical([str(profile)] * len(df))
+                    write_parquet(df, d / "online.parquet")
+                df = pd.read_parquet(d / "online.parquet")
+                lines.append(summary_line(df, task.name, "rule_profile", spec.last, "rule_final")
+                             + f"   (per-task profile: +reading={profile})")
             elif part == "paper":
                 if not (d / "online.parquet").exists():
                     df = run_test_phase(make_simulator(cfg, task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")

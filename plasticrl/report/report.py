@@ -345,6 +345,13 @@ def write_report(
               f"relative gap of the median (`runs` per cell, {n_runs} at most). The evolved rule's label "
               "names the generations it actually ran (the paper's is Gen 100).", "",
               to_markdown(_table2_display(long))]
+    if "reading" in online_df.columns:
+        prof = online_df.dropna(subset=["reading"]).astype({"task": str, "reading": str}).groupby("task")["reading"].first()
+        if len(prof):
+            lines += ["\"Per-task profile\" rows: the same protocol under each task's reading closest to the paper "
+                      "(`reproduction.profile`, chosen by docs/semantics.md's study; a labelled profile beside the "
+                      "uniform default, not the paper's setting): "
+                      + "; ".join(f"{paper.task_label(t)}: `+reading={r}`" for t, r in prof.items()) + ".", ""]
     if not tests.empty:
         lines += ["### The evolved rule against SARSA", "",
                   "Two-sided Mann–Whitney U-tests of the best evolved rule against each SARSA variant, run by run. "
@@ -400,8 +407,9 @@ def find_inputs(run_dirs_or_glob) -> dict[str, list[Path]]:
         for role, names in INPUT_FILES.items():
             if root.is_file():
                 found[role] += [root] if root.name in names else []
-            else:
-                found[role] += [p for name in names for p in sorted(root.rglob(name))]
+            else:  # hidden folders (scratch, the profile's run folders) are never read
+                found[role] += [p for name in names for p in sorted(root.rglob(name))
+                                if not any(part.startswith(".") for part in p.relative_to(root).parts[:-1])]
     return {role: list(dict.fromkeys(paths)) for role, paths in found.items()}
 
 

@@ -158,7 +158,7 @@ def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = Non
             if sel.empty:
                 continue
             med, lo, hi = spread(sel["value"])
-            ref = paper.table2_value(task, "rule_final" if agent == "rule_paper" else agent)
+            ref = paper.table2_value(task, agent)
             run_gens = [gens.get((task, str(r))) for r in sel["run"].astype(str)] if "run" in sel.columns else []
             run_gens = [] if None in run_gens else run_gens
             rows.append({

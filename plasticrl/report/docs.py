@@ -41,25 +41,27 @@ def _choice(results: Path) -> str:
     return choice_markdown(cells, min_seeds=len(CHOICE_SEEDS))
 
 
+SYNC_READINGS = ("default", "onehot3", "sync", "sync_horizon", "sync_expected")
+
+
 def _sync_table(results: Path) -> str:
-    """Issue "synchronous rules": the ordered readings (default; onehot3, the same output layer as sync)
-    and the synchronous one, Gen 0 and best rule, per task and budget, beside Table 2."""
+    """Issue "synchronous rules": the ordered readings (default; onehot3, sync's output layer and reset with
+    the ordered update) beside the synchronous ones, per task and budget: training fitness, Gen 0 and the
+    best rule in testing (median [min, max] over seeds), and Table 2."""
     cells = study_cells(results)
-    readings = ("default", "onehot3", "sync")
-    cells = cells[cells["reading"].isin(readings)]
-    t = {col: readings_table(cells, col) for col in ("test_gen0", "test_final")}
-    out = []
-    for (task, scale), _ in t["test_final"].groupby(["task", "scale"], sort=False):
-        line = {"Domain (budget)": paper.task_label(task) + ("" if scale == "paper" else f" ({scale})")}
-        for reading in readings:
-            for col, name in (("test_gen0", "Gen 0"), ("test_final", "best")):
-                g = t[col]
-                sel = g[(g["task"] == task) & (g["scale"] == scale) & (g["reading"] == reading)]
-                line[f"{reading} {name}"] = "" if sel.empty else _cell(sel.iloc[0])
-        line["paper Gen 0 / Gen 100"] = (f"{format_number(paper.table2_value(task, 'rule_gen0'), compact=True)} / "
-                                         f"{format_number(paper.table2_value(task, 'rule_final'), compact=True)}")
-        out.append(line)
-    return to_markdown(pd.DataFrame(out))
+    cells = cells[cells["reading"].isin(SYNC_READINGS)]
+    rows = []
+    order = {t: i for i, t in enumerate(paper.TASKS)}
+    for (task, scale, reading), g in sorted(cells.groupby(["task", "scale", "reading"]),
+                                            key=lambda kv: (order.get(kv[0][0], 9), kv[0][1], SYNC_READINGS.index(kv[0][2]))):
+        n = len(g)
+        cell = lambda col: _cell({"median": g[col].median(), "min": g[col].min(), "max": g[col].max(), "seeds": n})
+        rows.append({"Domain (budget)": paper.task_label(task) + ("" if scale == "paper" else f" ({scale})"),
+                     "reading": reading, "training fitness": cell("train_fitness"), "test Gen 0": cell("test_gen0"),
+                     "test best": cell("test_final"),
+                     "Table 2 Gen 0 / Gen 100": f"{format_number(paper.table2_value(task, 'rule_gen0'), compact=True)} / "
+                                                f"{format_number(paper.table2_value(task, 'rule_final'), compact=True)}"})
+    return to_markdown(pd.DataFrame(rows))
 
 
 def _cell(r) -> str:

@@ -27,18 +27,28 @@ from .tables import format_number, to_markdown
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w/.-]+) -->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
 
-#: The seeds every reading of the study's paper-scale grid has (the criterion compares like with like).
-CHOICE_SEEDS = (0, 1, 2)
-
-
 def study_cells(results: Path) -> pd.DataFrame:
     return pd.read_csv(Path(results) / "study" / "cells.csv")
 
 
+def criterion_cells(cells: pd.DataFrame) -> pd.DataFrame:
+    """The paper-scale cells the criterion compares: the seeds that every candidate reading (not a
+    departure) has on every paper-scale task, so each is judged on the same draws."""
+    from .study import DEPARTURES
+
+    paper_scale = cells[cells["scale"] == "paper"]
+    cand = paper_scale[~paper_scale["reading"].isin(list(DEPARTURES))]
+    seeds = None
+    for _, g in cand.groupby(["reading", "task"]):
+        seeds = set(g["seed"]) if seeds is None else seeds & set(g["seed"])
+    return paper_scale[paper_scale["seed"].isin(seeds or set())]
+
+
 def _choice(results: Path) -> str:
-    cells = study_cells(results)
-    cells = cells[cells["seed"].isin(CHOICE_SEEDS) & (cells["scale"] == "paper")]
-    return choice_markdown(cells, min_seeds=len(CHOICE_SEEDS))
+    cells = criterion_cells(study_cells(results))
+    seeds = sorted(set(cells["seed"]))
+    return (f"Seeds compared: {', '.join(map(str, seeds))} (those every candidate has on every paper-scale task).\n\n"
+            + choice_markdown(cells, min_seeds=len(seeds)))
 
 
 SYNC_READINGS = ("default", "onehot3", "sync", "sync_horizon", "sync_expected")
@@ -99,7 +109,31 @@ def _sarsa_index(results: Path) -> str:
     return to_markdown(pd.DataFrame(rows))
 
 
+def _table2_study(results: Path) -> str:
+    """Table 2's evolved cells as the study measured them: the uniform default (by the criterion) and each
+    task's profile (its closest reading), median [min, max] over seeds, beside the paper's."""
+    from .study import choose
+
+    cells = study_cells(results)
+    crit = criterion_cells(cells)
+    default, _, profile = choose(crit, min_seeds=crit["seed"].nunique())
+    default = default or "default"
+    profile.update(choose(cells[cells["scale"] != "paper"], min_seeds=1)[2])  # the reduced budgets' columns
+    t = readings_table(cells)
+    rows = []
+    for column, g in t.groupby("column", sort=False):
+        task = g["task"].iloc[0]
+        d = g[g["reading"] == default]
+        p = g[g["reading"] == profile.get(column, "")]
+        rows.append({"Domain (budget)": column,
+                     f"uniform default ({default})": "" if d.empty else _cell(d.iloc[0]),
+                     "per-task profile": "" if p.empty else f"{p['reading'].iloc[0]}: {_cell(p.iloc[0])}",
+                     "paper Gen 100": format_number(paper.table2_value(task, "rule_final"), compact=True)})
+    return to_markdown(pd.DataFrame(rows))
+
+
 GENERATORS = {
+    "study/table2": _table2_study,
     "sarsa/index": _sarsa_index,
     "study/readings": lambda res: readings_markdown(study_cells(res)),
     "study/gen0": lambda res: readings_markdown(study_cells(res), "test_gen0"),

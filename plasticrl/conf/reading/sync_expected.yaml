@@ -3,5 +3,5 @@
 # tie-break branches (reading expected), to ask whether a fitness that sees every branch closes sync's
 # train/test gap (docs/sync.md).
 defaults:
-  - sync
   - expected
+  - sync        # last: its pinned switches win over the fitness preset's

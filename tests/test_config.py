@@ -52,3 +52,8 @@ def test_every_reading_preset_composes_and_validates_on_every_task(reading):
         prepare(cfg)  # every key validated; nothing runs
     onehot = OmegaConf.to_container(compose_cfg("task=cart_pole", "+reading=onehot3"))
     assert onehot["policy"]["output"] == "onehot" and onehot["task"]["physics"]["n_actions"] == 3
+    # the reproduction's per-task profile applies a preset to a composed config: the same config as +reading
+    from plasticrl.config import reading_overlay
+
+    merged = OmegaConf.merge(compose_cfg("task=acrobot"), reading_overlay(reading))
+    assert OmegaConf.to_container(merged) == OmegaConf.to_container(compose_cfg("task=acrobot", f"+reading={reading}"))

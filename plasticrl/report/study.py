@@ -257,7 +257,17 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m plasticrl.report.study", description="the study's tables from its run folders")
     ap.add_argument("roots", nargs="+", help="study folders (<task>/<reading>/s<seed>/ cells), e.g. outputs/study")
     ap.add_argument("--out", help="where to write study.md, cells.csv, readings.csv (default: the first folder)")
+    ap.add_argument("--commands", action="store_true",
+                    help="print each finished cell's command with its folder instead (rerunning them re-tests a cell "
+                         "whose run id is stale and skips the others)")
     args = ap.parse_args(argv)
+    if args.commands:
+        for root in args.roots:
+            for online in sorted(Path(root).glob("*/*/s*/online.parquet")):
+                d = online.parent
+                print(f"{cell_command(d, d.parent.parent.name, d.parent.name, int(d.name[1:]))} "
+                      f"evaluation.progress=false hydra.run.dir={d}")
+        return 0
     print(write_study(args.roots, Path(args.out) if args.out else None))
     return 0
 

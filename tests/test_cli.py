@@ -202,7 +202,7 @@ def test_study_sweeps_without_dash_m_one_folder_per_cell_and_skips_what_is_done(
     summary = pd.read_csv(sweep / "cells.csv")
     assert len(summary) == 4 and (sweep / "study.md").exists()
     row = summary[(summary["reading"] == "input_major") & (summary["seed"] == 1)].iloc[0]
-    assert row["command"].split() == ["plasticrl", "seed=1", "task=mountain_car", "+reading=input_major",
+    assert row["command"].split() == ["plasticrl", "task=mountain_car", "+reading=input_major", "seed=1",
                                       *(o for o in STUDY_TINY if not o.startswith("evaluation.progress"))]
     assert row["scale"] == "1 x 2, 3 test trials"
     # a cell is the plain command: the same run id, the same numbers

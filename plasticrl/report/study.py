@@ -41,17 +41,19 @@ DEPARTURES = {"expected": "fitness: exact expectation over tie-break branches (S
 
 
 def cell_command(run_dir: Path, task: str, reading: str, seed: int) -> str:
-    """The command that makes the run in ``run_dir``: its Hydra overrides (``.hydra/overrides.yaml``) less
-    the study and display ones, so a study cell reads ``plasticrl seed=0 task=acrobot +reading=sync``
-    (a study sweep runs exactly that command); without the file, that canonical form."""
+    """The command that makes the cell in ``run_dir``: ``plasticrl task=<task> +reading=<reading> seed=<seed>``
+    and the other overrides the run was made with (``.hydra/overrides.yaml``: a budget, a sweep folder), less
+    the study, display and thread ones. The reading is the folder's name (the study's layout), which also
+    stands for a fitness mode the run spelled out (``task.fitness.mode=...``)."""
     path = Path(run_dir) / ".hydra" / "overrides.yaml"
+    extra = []
     if path.exists():
         from omegaconf import OmegaConf
 
-        drop = ("hydra.", "hydra/", "+experiment=study", "evaluation.progress=", "threads=")
-        kept = [str(o) for o in OmegaConf.load(path) if not str(o).startswith(drop)]
-        return " ".join(["plasticrl", *kept])
-    return f"plasticrl task={task} +reading={reading} seed={seed}"
+        drop = ("hydra.", "hydra/", "+experiment=study", "evaluation.progress=", "threads=", "+reading=",
+                "task.fitness.mode=", "task=", "seed=")
+        extra = [str(o) for o in OmegaConf.load(path) if not str(o).startswith(drop)]
+    return " ".join(["plasticrl", f"task={task}", f"+reading={reading}", f"seed={seed}", *extra])
 
 
 PAPER_SCALE = {"evolution_trials": 10, "generations": 100, "test_trials": 30}

@@ -89,7 +89,7 @@ class RuleSettings:
     state_reset: str = "step"  # synapse | step | episode | trial
     recurrent_pre: str = "input"  # input (o_{t-1}) | current (o_t)
     argmax: str = "net"  # net | activation
-    order_major: str = "output"  # output | input
+    order_major: str = "input"  # input | output: the uniform default chosen by the study (docs/semantics.md)
     bias_position: str = "last"  # last | first
     reset_policy_state: bool = True  # o_{t-1} := 0 at each episode start
     output: str = "tanh"  # tanh | winner | onehot: the output layer's activation after the action is chosen

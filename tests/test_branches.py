@@ -46,11 +46,12 @@ def test_memo_gives_the_same_tables_as_simulating_every_trial(name, obs, rule):
 
 
 def test_a_rule_with_later_ties_is_still_identical_and_is_counted_right():
-    # a random acrobot rule whose trials meet ties late: every trial its own branch
+    # a random acrobot rule whose trials meet ties late (under output-major order): every trial its own branch
     task = make_task("acrobot", "partial", "task.max_steps=500")
     W = np.random.default_rng(1).uniform(-1, 1, (5, 6))[1:2]
-    on = Simulator(task, memo=True).run(W, 30, 30, seed=3)
-    off = Simulator(task, memo=False).run(W, 30, 30, seed=3)
+    rule = RuleSettings(order_major="output")
+    on = Simulator(task, rule, memo=True).run(W, 30, 30, seed=3)
+    off = Simulator(task, rule, memo=False).run(W, 30, 30, seed=3)
     for a, b in zip(on[:3], off[:3]):
         assert a.tobytes() == b.tobytes()
     distinct = {off.returns[0, k].tobytes() + off.steps[0, k].tobytes() for k in range(30)}
@@ -116,7 +117,7 @@ def test_expected_returns_equal_a_brute_force_weighted_mean(name, rule, weights)
 def test_expected_returns_past_the_cap_say_so_and_stay_close():
     task = make_task("acrobot", "partial", "task.max_steps=500")
     W = np.random.default_rng(1).uniform(-1, 1, (5, 6))[1:2]  # the rule with later ties
-    sim = Simulator(task)
+    sim = Simulator(task, RuleSettings(order_major="output"))  # the reading under which its ties come late
     ex = expected_returns(sim, W, 30, seed=3, max_branches=8, fallback_trials=40)
     assert ex.capped[0] and ex.branches[0] == 8
     sampled = sim.run(W, 200, 30, seed=11).returns[0, :, -3:].mean()

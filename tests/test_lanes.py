@@ -21,7 +21,7 @@ MAX_TIES = 6  # small, so that some trials outgrow their log (n_logs = -1)
 # forms 3/1/2, argmax net/activation, pre input/current, reset step/synapse/trial/episode,
 # output tanh/winner/onehot, observability partial/full, every family, the NS schedule and VP.
 SPECS = {
-    "mc_eq3": (RuleSettings(), [("mountain_car", "partial", {}), ("mountain_car_vp", "full", {}),
+    "mc_eq3": (RuleSettings(order_major="output"), [("mountain_car", "partial", {}), ("mountain_car_vp", "full", {}),
                                 ("ns_mountain_car", "partial", {"schedule__block": 1})]),
     "mc_eq1": (RuleSettings(form=1, window=3, argmax="activation", recurrent_pre="current", state_reset="synapse",
                             output="winner"), [("mountain_car", "full", {"physics__goal_inclusive": 1})]),

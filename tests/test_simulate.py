@@ -60,7 +60,8 @@ def test_kernel_matches_reference_trial_under_acrobot_readings(reading):
 
 def test_ns_episodes_terminate_and_vary_with_the_schedule():
     task = make_task("ns_mountain_car")
-    ro = Simulator(task).run(PAPER["ns_mountain_car"], 2, 120, seed=0)
+    output_major = RuleSettings(order_major="output")  # the reading under which Table 4's NS rule reaches the goal
+    ro = Simulator(task, output_major).run(PAPER["ns_mountain_car"], 2, 120, seed=0)
     steps = ro.steps[0].mean(0)
     assert steps[:50].max() < 1000  # the published NS rule reaches the goal while p = 0
     assert abs(steps[:50].mean() - steps[50:100].mean()) > 1  # gravity changes at episode 50

@@ -131,10 +131,10 @@ def test_sync_is_exactly_order_invariant(form):
 
 
 def test_async_depends_on_the_order_sync_does_not():
-    """The contrast: the paper's asynchronous rule (default reading) changes with the order."""
+    """The contrast: the paper's asynchronous rule changes with the order."""
     task = make_task("mountain_car")
     W = np.vstack([TABLE4["acrobot"], _rules(RuleSettings(), 3)])
-    a = Simulator(task).run(W, 2, 2, seed=3)
+    a = Simulator(task, RuleSettings(order_major="output")).run(W, 2, 2, seed=3)
     b = Simulator(task, RuleSettings(order_major="input")).run(W, 2, 2, seed=3)
     assert not _same(a, b)
 

@@ -20,7 +20,7 @@ threads: null                # numba threads; null = all cores
 policy:                      # Section 2.1, and the readings the paper leaves open (docs/semantics.md)
   init_weight: 1.0
   argmax: net                # net (argmax over the net input) | activation (over tanh)
-  order: output              # synapse order the rule visits: output-major | input-major
+  order: input               # synapse order the rule visits: input | output (major). input: chosen by the study's criterion (docs/semantics.md, "The study"); the paper gives no order
   bias_position: last        # bias synapse last | first within that order
   reset_state: true          # policy's recurrent activations reset to 0 at each episode start
   output: tanh               # output layer after the argmax: tanh (all keep tanh) | winner (winner's tanh, 0 elsewhere) | onehot

@@ -68,3 +68,15 @@ def test_docs_check_finds_a_stale_table(tmp_path):
     assert "stale" in doc.read_text()  # check writes nothing
     assert docs.redraw(tmp_path) == ["docs/a.md: study/readings"]
     assert "-104.0 (1)" in doc.read_text() and doc.read_text().startswith("x\n") and docs.redraw(tmp_path, check=True) == []
+
+
+def test_every_committed_run_is_what_its_command_makes():
+    """Each row of docs/results/study/cells.csv names the command that makes it: composing that command gives
+    the run id the row's tables carry (the id of everything that shapes a run's numbers)."""
+    from plasticrl.agents.common import run_id
+    from plasticrl.config import compose
+
+    cells = pd.read_csv(ROOT / "docs" / "results" / "study" / "cells.csv")
+    assert len(cells) >= 20
+    wrong = [row.command for row in cells.itertuples() if run_id(compose(row.command.split()[1:])) != row.run]
+    assert wrong == []

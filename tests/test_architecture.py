@@ -108,3 +108,18 @@ def test_the_engine_imports_no_plotting_library():
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('matplotlib', 'seaborn', 'plotly')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[]"
+
+
+def test_run_id_follows_what_shapes_the_agent():
+    """An evolve run's id ignores the baseline's and the reproduction's settings, not its own."""
+    from plasticrl.agents.common import run_id
+    from plasticrl.config import compose
+
+    base = run_id(compose(["task=mountain_car"]))
+    assert run_id(compose(["task=mountain_car", "sarsa.full.alpha=0.3", "reproduction.profile=onehot3"])) == base
+    assert run_id(compose(["task=mountain_car", "threads=1", "evaluation.progress=false"])) == base
+    for shaping in ("evaluation.trials=3", "policy.order=output", "seed=1", "task.fitness.trials=2"):
+        assert run_id(compose(["task=mountain_car", shaping])) != base, shaping
+    sarsa = run_id(compose(["task=mountain_car", "agent=sarsa"]))
+    assert run_id(compose(["task=mountain_car", "agent=sarsa", "sarsa.partial.alpha=0.3"])) != sarsa
+    assert run_id(compose(["task=mountain_car", "agent=sarsa", "rule=eq2"])) == sarsa

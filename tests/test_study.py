@@ -80,3 +80,26 @@ def test_every_committed_run_is_what_its_command_makes():
     assert len(cells) >= 20
     wrong = [row.command for row in cells.itertuples() if run_id(compose(row.command.split()[1:])) != row.run]
     assert wrong == []
+
+
+def test_the_configured_default_and_profiles_are_the_studys_choice():
+    """The committed cells decide: the uniform default composes to the chosen reading, and each paper-scale
+    task's reproduction.profile is its closest reading (null where that is the default itself)."""
+    from omegaconf import OmegaConf
+
+    from plasticrl.config import compose
+
+    cells = docs.criterion_cells(pd.read_csv(ROOT / "docs" / "results" / "study" / "cells.csv"))
+    default, _, profile = study.choose(cells, min_seeds=cells["seed"].nunique())
+    for task in ("mountain_car", "acrobot"):
+        bare = OmegaConf.to_container(compose([f"task={task}"]))
+        chosen = OmegaConf.to_container(compose([f"task={task}", f"+reading={default}"]))
+        assert bare == chosen, f"the default config is not the reading {default!r}"
+        configured = compose([f"task={task}"]).reproduction.profile or default
+        assert configured == profile[paper_label(task)], task
+
+
+def paper_label(task):
+    from plasticrl import paper
+
+    return paper.task_label(task)

@@ -72,10 +72,24 @@ NOT_SHAPING = ("hydra", "threads", "ray")
 NOT_SHAPING_EVALUATION = ("progress", "backend", "memo")  # and "kernel" unless lanes_fast (approximate)
 
 
+#: Per agent, the config nodes that shape its numbers; the others (the baseline's settings for an evolve run,
+#: the reproduction's parts and profile, ...) cannot, so editing them leaves finished runs' ids alone.
+#: Agents not listed (reproduce, transfer, general): every node but :data:`NOT_SHAPING`.
+SHAPING_NODES = {
+    "evolve": ("agent", "task", "optimizer", "rule", "policy", "evolution", "evaluation", "seed", "observability"),
+    "rule": ("agent", "task", "rule", "policy", "evaluation", "seed", "observability"),
+    "sarsa": ("agent", "task", "sarsa", "evaluation", "seed", "observability"),
+}
+
+
 def run_id(cfg: DictConfig) -> str:
     """A short id of everything that shapes a run's numbers (the resolved config less display and
-    parallelism settings): two runs with the same id give the same tables."""
+    parallelism settings, and less the nodes the agent does not read: :data:`SHAPING_NODES`): two runs
+    with the same id give the same tables."""
     body = OmegaConf.to_container(cfg, resolve=True)
+    keep = SHAPING_NODES.get(str(OmegaConf.select(cfg, "agent.name")))
+    if keep is not None:
+        body = {k: v for k, v in body.items() if k in keep}
     for key in NOT_SHAPING:
         body.pop(key, None)
     for key in NOT_SHAPING_EVALUATION:

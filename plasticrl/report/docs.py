@@ -31,9 +31,13 @@ def study_cells(results: Path) -> pd.DataFrame:
     return pd.read_csv(Path(results) / "study" / "cells.csv")
 
 
+#: The seeds the criterion compares, fixed before the grid ran (more seeds are shown, not chosen on).
+CHOICE_SEEDS = {0, 1, 2}
+
+
 def criterion_cells(cells: pd.DataFrame) -> pd.DataFrame:
-    """The paper-scale cells the criterion compares: the seeds that every candidate reading (not a
-    departure) has on every paper-scale task, so each is judged on the same draws."""
+    """The paper-scale cells the criterion compares: seeds 0-2 (:data:`CHOICE_SEEDS`), those of them that every
+    candidate reading (not a departure) has on every paper-scale task, so each is judged on the same draws."""
     from .study import DEPARTURES
 
     paper_scale = cells[cells["scale"] == "paper"]
@@ -41,13 +45,14 @@ def criterion_cells(cells: pd.DataFrame) -> pd.DataFrame:
     seeds = None
     for _, g in cand.groupby(["reading", "task"]):
         seeds = set(g["seed"]) if seeds is None else seeds & set(g["seed"])
-    return paper_scale[paper_scale["seed"].isin(seeds or set())]
+    return paper_scale[paper_scale["seed"].isin((seeds or set()) & CHOICE_SEEDS)]
 
 
 def _choice(results: Path) -> str:
     cells = criterion_cells(study_cells(results))
     seeds = sorted(set(cells["seed"]))
-    return (f"Seeds compared: {', '.join(map(str, seeds))} (those every candidate has on every paper-scale task).\n\n"
+    return (f"Seeds compared: {', '.join(map(str, seeds))} (of seeds 0-2, fixed before the grid ran, those every "
+            "candidate has on every paper-scale task).\n\n"
             + choice_markdown(cells, min_seeds=len(seeds)))
 
 

@@ -91,6 +91,7 @@ def test_the_configured_default_and_profiles_are_the_studys_choice():
 
     cells = docs.criterion_cells(pd.read_csv(ROOT / "docs" / "results" / "study" / "cells.csv"))
     default, _, profile = study.choose(cells, min_seeds=cells["seed"].nunique())
+    assert default == study.DEFAULT_READING
     for task in ("mountain_car", "acrobot"):
         bare = OmegaConf.to_container(compose([f"task={task}"]))
         chosen = OmegaConf.to_container(compose([f"task={task}", f"+reading={default}"]))

@@ -33,6 +33,10 @@ CELL_COLUMNS = ("task", "reading", "scale", "seed", "run", "evolution_trials", "
                 "test_final", "test_final_min_trial", "test_final_max_trial", "test_trials", "branches_final",
                 "wall_s", "command")
 
+#: The reading the uniform default composes to (conf/config.yaml), chosen by :func:`choose` over seeds 0-2;
+#: tests/test_study.py holds this, the config and the committed cells together.
+DEFAULT_READING = "input_major"
+
 #: Readings that depart from Section 3.5's protocol (not only a reading of what it leaves open).
 DEPARTURES = {"expected": "fitness: exact expectation over tie-break branches (Section 3.5 samples trials)",
               "sync": "synchronous rule (Section 5's z^-n), not the paper's ordered update",
@@ -193,10 +197,10 @@ def readings_markdown(cells: pd.DataFrame, column: str = "test_final") -> str:
     """Reading x task, each cell "median [min, max] (n)", the paper's value in the last row."""
     t = readings_table(cells, column)
     columns = dict(zip(t["column"], t["task"]))
-    readings = sorted(dict.fromkeys(t["reading"]), key=lambda r: (r != "default", r in DEPARTURES, r))
+    readings = sorted(dict.fromkeys(t["reading"]), key=lambda r: (r != DEFAULT_READING, r in DEPARTURES, r))
     rows = []
     for r in readings:
-        row = {"reading": r + (" (departure)" if r in DEPARTURES else "")}
+        row = {"reading": r + (" (departure)" if r in DEPARTURES else " (default)" if r == DEFAULT_READING else "")}
         for col in columns:
             sel = t[(t["reading"] == r) & (t["column"] == col)]
             row[col] = "" if sel.empty else \

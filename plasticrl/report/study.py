@@ -16,6 +16,7 @@ of the docs about the study is redrawn from them (:mod:`plasticrl.report.docs`).
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from pathlib import Path
@@ -77,13 +78,15 @@ def scale_label(row: dict, max_steps: int | None, default_max_steps: int | None)
     return text
 
 
+@functools.lru_cache(maxsize=None)
 def _default_max_steps(task: str) -> int | None:
-    from omegaconf import OmegaConf
+    """The task's own episode cap (its composed config: a task file may inherit it)."""
+    from ..config import compose
 
-    from ..config import CONF_DIR
-
-    path = Path(CONF_DIR) / "task" / f"{task}.yaml"
-    return int(OmegaConf.load(path).max_steps) if path.exists() else None
+    try:
+        return int(compose([f"task={task}"]).task.max_steps)
+    except Exception:  # a task this install does not know
+        return None
 
 
 def summarise_run(run_dir: Path, task: str, reading: str, seed: int) -> dict:

@@ -5,4 +5,4 @@ generalisation:            # Figure 2B: 10-episode blocks over five levels, all 
   levels: [0.0, 0.25, 0.0, 0.5, 0.0, 0.75, 0.0, 1.0, 0.25, 0.5, 0.25, 0.75, 0.25, 1.0, 0.5, 0.75, 0.5, 1.0, 0.75, 1.0, 0.0]
   block: 10
   episodes: 210
-profile: null   # a reading (conf/reading/) for the per-task profile column: the closest to the paper on this task (docs/semantics.md, "The study"); not the paper's setting
+profile: output_major   # the per-task profile: NS mountain car's closest reading at the study's reduced budget (1 x 20; docs/semantics.md); not the paper's setting

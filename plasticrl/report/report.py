@@ -36,11 +36,9 @@ from plasticrl.errors import ConfigError
 from .. import paper
 from . import figures
 from .tables import (
-    SARSA_AGENTS,
     categorise,
     format_number,
     format_p,
-    format_u,
     per_trial_means,
     table1_view,
     table2,

@@ -62,6 +62,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             evolve_jobs["evolve" if k == 0 else f"evolve_s{s}"] = evolve.prepare(OmegaConf.merge(cfg, {"seed": s}), task)
         parts[parts.index("evolve"):parts.index("evolve") + 1] = list(evolve_jobs)
     profile = OmegaConf.select(cfg, "reproduction.profile")
+    require("profile" not in parts, "agent.parts", "'profile' is added by itself when reproduction.profile names a reading; do not list it")
     profile_jobs = {}
     if profile is not None and evolve_jobs:
         pcfg = OmegaConf.merge(cfg, reading_overlay(str(profile), "reproduction.profile"))

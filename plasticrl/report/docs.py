@@ -56,11 +56,11 @@ def _choice(results: Path) -> str:
             + choice_markdown(cells, min_seeds=len(seeds)))
 
 
-SYNC_READINGS = ("default", "onehot3", "sync", "sync_horizon", "sync_expected")
+SYNC_READINGS = ("input_major", "output_major", "onehot3", "sync", "sync_horizon", "sync_expected")
 
 
 def _sync_table(results: Path) -> str:
-    """Issue "synchronous rules": the ordered readings (default; onehot3, sync's output layer and reset with
+    """Issue "synchronous rules": the ordered readings (the default input_major, output_major; onehot3, sync's output layer and reset with
     the ordered update) beside the synchronous ones, per task and budget: training fitness, Gen 0 and the
     best rule in testing (median [min, max] over seeds), and Table 2."""
     cells = study_cells(results)

@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import paper
-from .study import choice_markdown, readings_markdown, readings_table
+from .study import _cell_text, choice_markdown, readings_markdown, readings_table
 from .tables import format_number, to_markdown
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w/.-]+) -->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
@@ -80,11 +80,9 @@ def _sync_table(results: Path) -> str:
 
 
 def _cell(r) -> str:
-    med = format_number(r["median"], compact=True)
+    """"median [min, max] (n)" of a readings-table row (or a mapping with the same keys)."""
     n = int(r["seeds"])
-    if n == 1:
-        return f"{med} (1)"
-    return f"{med} [{format_number(r['min'], compact=True)}, {format_number(r['max'], compact=True)}] ({n})"
+    return f"{_cell_text(r['median'], r['min'], r['max'], n)} ({n})"
 
 
 def _cells_listing(results: Path) -> str:

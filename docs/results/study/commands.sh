@@ -37,3 +37,7 @@ $PL +experiment=study seed=3,4 +reading=output_major,bias_first,input_major,oneh
 $PL +experiment=study seed=1,2 +reading=sync_horizon threads=1
 $PL +experiment=study task=cart_pole +reading=input_major,output_major,onehot3,sync seed=1,2 evolution.trials=3 \
     task.max_steps=2000 threads=1 hydra.sweep.dir=outputs/study_reduced
+# 6. the session's last minutes: seed 4 of mountain car's readings, acrobot's sync seed 3 (resumed) and seed 4
+$PL +experiment=study seed=4 task=mountain_car +reading=bias_first,input_major,onehot3,sync threads=1
+$PL +experiment=study seed=3 task=acrobot +reading=sync threads=1
+$PL +experiment=study seed=4 task=acrobot +reading=input_major,output_major,bias_first threads=1

@@ -59,7 +59,8 @@ hydra:
         plasticrl agent=sarsa task=cart_pole observability=full   the SARSA(lambda) baseline
         plasticrl +experiment=reproduce_quick                     every table and figure, reduced budget
         plasticrl -m task=mountain_car,acrobot seed=0,1           a sweep (hydra/launcher=local: parallel)
-        plasticrl +reading=onehot3 task=cart_pole                 a named reading (conf/reading: bias_first, input_major, onehot3; departures: expected, horizon, sync)
+        plasticrl +reading=onehot3 task=cart_pole                 a named reading (conf/reading: output_major, bias_first, input_major = the default, onehot3; departures: expected, horizon, sync, sync_horizon, sync_expected)
+        plasticrl +experiment=study                               readings x tasks x seeds at the paper's scale, resumable (make study)
         plasticrl +experiment=transfer transfer.missing=table4    rules tested on every task; +experiment=general: one rule for all
       Outputs: outputs/<agent>/<task>/<overrides>/ (online.parquet, evolution.parquet, rule_*.json).
       Fitness is maximised. Readings the paper leaves open: policy.* and rule.* (docs/semantics.md).

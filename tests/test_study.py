@@ -32,6 +32,10 @@ def test_default_is_the_smallest_worst_task_gap_and_departures_are_not_candidate
     # a reading short of seeds on a task is no candidate
     fewer = c[~((c["reading"] == "B") & (c["seed"] == 2))]
     assert study.choose(fewer, min_seeds=3)[0] == "A"
+    # no reading on every task: no default, each task still has its closest reading
+    apart = cells({("A", "mountain_car"): [-104.0], ("B", "acrobot"): [-80.0]})
+    default, crit, profile = study.choose(apart)
+    assert default is None and crit.empty and profile == {"Mountain Car": "A", "Acrobot": "B"}
 
 
 def test_readings_table_median_min_max_and_budget_columns():

@@ -22,8 +22,9 @@ from pathlib import Path
 import pandas as pd
 
 from .. import paper
-from .study import _cell_text, choice_markdown, readings_markdown, readings_table
-from .tables import format_number, to_markdown
+from . import study
+from .study import choice_markdown, readings_markdown, readings_table
+from .tables import format_number, format_spread, to_markdown
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w/.-]+) -->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
 
@@ -82,7 +83,7 @@ def _sync_table(results: Path) -> str:
 def _cell(r) -> str:
     """"median [min, max] (n)" of a readings-table row (or a mapping with the same keys)."""
     n = int(r["seeds"])
-    return f"{_cell_text(r['median'], r['min'], r['max'], n)} ({n})"
+    return f"{format_spread(r['median'], r['min'], r['max'], n)} ({n})"
 
 
 def _cells_listing(results: Path) -> str:
@@ -120,7 +121,7 @@ def _table2_study(results: Path) -> str:
     cells = study_cells(results)
     crit = criterion_cells(cells)
     default, _, profile = choose(crit, min_seeds=crit["seed"].nunique())
-    default = default or "default"
+    default = default or study.DEFAULT_READING
     profile.update(choose(cells[cells["scale"] != "paper"], min_seeds=1)[2])  # the reduced budgets' columns
     t = readings_table(cells)
     rows = []

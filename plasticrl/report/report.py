@@ -39,6 +39,7 @@ from .tables import (
     categorise,
     format_number,
     format_p,
+    format_spread,
     per_trial_means,
     table1_view,
     table2,
@@ -115,14 +116,6 @@ def _duration(seconds: float) -> str:
 # --------------------------------------------------------------------------- sections
 
 
-def _ours_cell(row) -> str:
-    """``median [min, max]`` over runs (one value when there is one run)."""
-    med = format_number(row["median"], compact=True)
-    if int(row["runs"]) == 1:
-        return med
-    return f"{med} [{format_number(row['min'], compact=True)}, {format_number(row['max'], compact=True)}]"
-
-
 def _table2_display(long: pd.DataFrame) -> pd.DataFrame:
     """Table 2, long: one line per (task, agent), ours as median [min, max] over runs, the paper's beside it."""
     return pd.DataFrame({
@@ -130,7 +123,7 @@ def _table2_display(long: pd.DataFrame) -> pd.DataFrame:
         "Agent": long["label"].astype(str).to_numpy(),
         "N": long["window"].astype(int).to_numpy(),
         "runs": long["runs"].astype(int).to_numpy(),
-        "ours: median [min, max]": [_ours_cell(r) for _, r in long.iterrows()],
+        "ours: median [min, max]": [format_spread(r["median"], r["min"], r["max"], int(r["runs"])) for _, r in long.iterrows()],
         "paper": [format_number(v, compact=True) for v in long["paper"]],
         "gap": ["" if math.isnan(g) else f"{100 * g:+.1f}%" for g in long["gap"]],
     })

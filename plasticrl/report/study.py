@@ -27,7 +27,7 @@ from omegaconf import DictConfig
 
 from .. import paper
 from ..stats import run_values, spread
-from .tables import format_number, to_markdown
+from .tables import format_number, format_spread, to_markdown
 
 #: Columns of :func:`summarise_run`'s rows, in order.
 CELL_COLUMNS = ("task", "reading", "scale", "seed", "run", "evolution_trials", "generations", "train_fitness", "test_gen0",
@@ -179,21 +179,13 @@ def choose(cells: pd.DataFrame, min_seeds: int = 1) -> tuple[str | None, pd.Data
     wide = table.pivot(index="reading", columns="column", values="gap")
     tasks = list(dict.fromkeys(table["column"]))
     wide = wide[tasks]
-    candidates = wide.dropna()
-    if candidates.empty:  # no reading covers every task: judge on the tasks the most readings cover
-        common = [t for t in tasks if wide[t].notna().sum() == wide.notna().sum().max()]
-        candidates = wide[common].dropna()
+    profile = {t: str(wide[t].dropna().idxmin()) for t in tasks if wide[t].notna().any()}  # keyed by column name
+    candidates = wide.dropna()  # a candidate covers every task
+    if candidates.empty:
+        return None, pd.DataFrame(), profile
     crit = candidates.assign(worst=candidates.max(axis=1), mean=candidates.mean(axis=1))
     crit = crit.sort_values(["worst", "mean"]).reset_index()
-    profile = {t: str(wide[t].dropna().idxmin()) for t in tasks if wide[t].notna().any()}  # keyed by column name
     return str(crit["reading"].iloc[0]), crit, profile
-
-
-def _cell_text(med, lo, hi, n) -> str:
-    if n == 0 or math.isnan(med):
-        return ""
-    text = format_number(med, compact=True)
-    return text if n == 1 else f"{text} [{format_number(lo, compact=True)}, {format_number(hi, compact=True)}]"
 
 
 def readings_markdown(cells: pd.DataFrame, column: str = "test_final") -> str:
@@ -207,7 +199,7 @@ def readings_markdown(cells: pd.DataFrame, column: str = "test_final") -> str:
         for col in columns:
             sel = t[(t["reading"] == r) & (t["column"] == col)]
             row[col] = "" if sel.empty else \
-                f"{_cell_text(*sel[['median', 'min', 'max']].iloc[0], int(sel['seeds'].iloc[0]))} ({int(sel['seeds'].iloc[0])})"
+                f"{format_spread(*sel[['median', 'min', 'max']].iloc[0], int(sel['seeds'].iloc[0]))} ({int(sel['seeds'].iloc[0])})"
         rows.append(row)
     agent = {"test_final": "rule_final", "test_gen0": "rule_gen0"}[column]
     rows.append({"reading": "paper (Table 2)", **{c: format_number(paper.table2_value(task, agent), compact=True) for c, task in columns.items()}})

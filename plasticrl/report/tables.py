@@ -297,6 +297,14 @@ def format_number(x, *, compact: bool = False, decimals: int = 1) -> str:
     return f"{x:.0f}" if integer else f"{x:.{decimals}f}"
 
 
+def format_spread(median, low, high, n: int) -> str:
+    """``median [min, max]`` of ``n`` values ("" for none, the median alone for one), compact numbers."""
+    if n == 0 or math.isnan(median):
+        return ""
+    text = format_number(median, compact=True)
+    return text if n == 1 else f"{text} [{format_number(low, compact=True)}, {format_number(high, compact=True)}]"
+
+
 def format_p(p) -> str:
     """Format a p-value: three significant digits, "" for NaN, "<1e-300" for underflow."""
     if p is None or math.isnan(float(p)):

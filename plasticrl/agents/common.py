@@ -82,6 +82,15 @@ SHAPING_NODES = {
 }
 
 
+def drop_unset_target(body: dict) -> dict:
+    """Leave ``evolution.target`` out of an id while it is null: a run without a target is the run it was before
+    the key existed, so its id (and its checkpoint) stay valid."""
+    evo = body.get("evolution")
+    if isinstance(evo, dict) and evo.get("target", 0) is None:
+        evo.pop("target")
+    return body
+
+
 def run_id(cfg: DictConfig) -> str:
     """A short id of everything that shapes a run's numbers (the resolved config less display and
     parallelism settings, and less the nodes the agent does not read: :data:`SHAPING_NODES`): two runs
@@ -94,6 +103,7 @@ def run_id(cfg: DictConfig) -> str:
         body.pop(key, None)
     for key in NOT_SHAPING_EVALUATION:
         body.get("evaluation", {}).pop(key, None)
+    drop_unset_target(body)
     if body.get("evaluation", {}).get("kernel") != "lanes_fast":
         body.get("evaluation", {}).pop("kernel", None)
     return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:12]

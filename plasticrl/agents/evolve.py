@@ -12,6 +12,13 @@ enumerated), ``branches_capped`` the evaluations whose branch tree was cut. A wh
 population is evaluated in one call of the population kernel (all cores), or split over a Ray cluster
 (``evaluation.backend=ray``) with identical results.
 
+Early stop: ``evolution.target`` (default the task's best possible return, ``task.max_return``: cart pole's cap;
+null elsewhere) ends an evolutionary trial in the generation whose evaluations first reach it, since nothing can
+beat it. The rest of that generation simulates nothing (its remaining candidates get ``-inf``, so the hall of fame
+keeps the best of the batch that first reached the target: with the target at the maximum, the first rule there),
+and the trial's remaining generations are rows with ``at_target`` true, ``evaluations`` 0, ``mean``/``worst``
+NaN (no population was evaluated) and ``best``/``best_ever`` flat at the fitness reached.
+
 Selection for testing: the best rule of generation 0 over all trials (``rule_gen0``) and the best rule
 found by any trial (``rule_final``: each trial's hall of fame, i.e. its best-ever rule; with CoSyNe's
 permutation the best row of the last generation need not be the best found).
@@ -42,7 +49,7 @@ from ..progress import Progress
 from ..rng import stream_seed
 from ..branches import expected_returns
 from ..simulate import Simulator
-from .common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from .common import Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe}
 #: The config nodes that shape training: a checkpoint resumes only under the same values.
@@ -139,14 +146,19 @@ class Fitness:
     """
 
     def __init__(self, evaluate, trials: int, episodes: int, last: int, seed: int, trial: int, mode: str = "sampled",
-                 max_branches: int = 64):
+                 max_branches: int = 64, target: float | None = None):
         self.evaluate, self.trials, self.episodes, self.last = evaluate, trials, episodes, last
         self.seed, self.trial, self.mode, self.max_branches = seed, trial, mode, max_branches
+        self.target = target
         self.calls = 0
         self.kernel_s = 0.0
         self.branches = self.rules = self.capped = 0
+        self.evaluated = 0  # rules actually simulated (the calls after the target was reached simulate none)
+        self.at_target = False  # a rule evaluated so far reached ``target``: nothing can beat it
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
+        if self.at_target:  # the rest of the generation in progress: nothing can beat the target, simulate nothing
+            return np.full(len(X), -np.inf)
         seed = int(stream_seed(np.uint64(self.seed), 1_000_003 + self.trial, self.calls))
         self.calls += 1
         t0 = time.perf_counter()
@@ -159,6 +171,9 @@ class Fitness:
             R, branches = self.evaluate(X, self.trials, self.episodes, seed)
             f = R[:, :, -self.last:].mean(axis=(1, 2))
         self.kernel_s += time.perf_counter() - t0
+        self.evaluated += len(X)
+        if self.target is not None and np.max(f) >= self.target:
+            self.at_target = True
         if branches is not None:
             self.branches += int(np.sum(branches))
             self.rules += int(len(branches))
@@ -171,13 +186,29 @@ class Fitness:
         return out
 
 
+def _flat_rows(trial: int, generations, best: float) -> list[dict]:
+    """The rows of a trial's generations after it reached the target: no population, no evaluations, the
+    best fitness flat at what was reached (``at_target`` true)."""
+    nan = float("nan")
+    return [dict(trial=trial, generation=g, best=best, mean=nan, worst=nan, best_ever=best, evaluations=0, wall_s=0.0,
+                 branches_mean=nan, branches_capped=0, at_target=True) for g in generations]
+
+
+def target_line(evo: pd.DataFrame, target: float) -> str:
+    """``training: 3/10 trials reached the target 100000 (at generations 0, 4, 85)`` from evolution.parquet."""
+    hit = evo[evo["at_target"]].groupby("trial")["generation"].min()
+    n = evo["trial"].nunique()
+    at = f" (at generation{'s' if len(hit) > 1 else ''} {', '.join(str(int(g)) for g in hit.sort_values())})" if len(hit) else ""
+    return f"training: {len(hit)}/{n} trials reached the target {target:g}{at}"
+
+
 def config_hash(cfg: DictConfig) -> str:
     """What must match for a checkpoint to be resumed: the training groups (:data:`TRAINING_KEYS`).
 
     The progress display, the backend, the thread count, the test phase, the baseline's and the
     reproduction's settings live outside them and may change.
     """
-    keep = OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(TRAINING_KEYS)), resolve=True)
+    keep = drop_unset_target(OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(TRAINING_KEYS)), resolve=True))
     if OmegaConf.select(cfg, "evaluation.kernel") == "lanes_fast":  # the one kernel whose numbers differ
         keep["kernel"] = "lanes_fast"
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -229,6 +260,9 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
     seed = int(cfg.seed)
+    target = OmegaConf.select(cfg, "evolution.target", default=None)
+    require(target is None or (isinstance(target, (int, float)) and not isinstance(target, bool) and np.isfinite(target)),
+            "evolution.target", f"must be a finite number or null (never stop early), got {target!r}")
     chash = config_hash(cfg)
 
     def run(out: Path) -> Result:
@@ -248,11 +282,11 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             opt = make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng([seed, k]))
             if state["opt"] is not None:
                 opt.load_state_dict(state["opt"])
-            fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k, f_mode, f_cap)
+            fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k, f_mode, f_cap, target)
             fit.calls = state["calls"]
             while opt.generation < n_gen:
                 t0 = time.perf_counter()
-                e0 = opt.evaluations
+                e0 = fit.evaluated
                 f = opt.run_generation(fit)
                 g = opt.generation - 1
                 if g == 0:  # after one generation the hall of fame holds generation 0's best rule
@@ -261,8 +295,12 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 branches, capped = fit.take_counts()
                 state["rows"].append(dict(trial=k, generation=g, best=float(np.max(f)), mean=float(np.mean(f)),
                                           worst=float(np.min(f)), best_ever=float(opt.best_f),
-                                          evaluations=int(opt.evaluations - e0), wall_s=wall,
-                                          branches_mean=branches, branches_capped=int(capped)))
+                                          evaluations=int(fit.evaluated - e0), wall_s=wall,
+                                          branches_mean=branches, branches_capped=int(capped), at_target=fit.at_target))
+                if fit.at_target:  # nothing can beat the target: the trial stops and its curve runs on flat
+                    state["rows"].extend(_flat_rows(k, range(opt.generation, n_gen), float(opt.best_f)))
+                    prog.update((k + 1) * n_gen, f"trial {k + 1}/{n_evo}  reached the target {target:g} at generation {g}")
+                    break
                 state["opt"], state["calls"] = opt.state_dict(), fit.calls
                 save_checkpoint(ckpt_path, state, "evolution")
                 done = k * n_gen + opt.generation
@@ -274,6 +312,11 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             save_checkpoint(ckpt_path, state, "evolution")
 
         evo = pd.DataFrame(state["rows"])
+        if "at_target" not in evo:  # a checkpoint written before the column existed
+            evo["at_target"] = False
+        evo["at_target"] = evo["at_target"].fillna(False).astype(bool)
+        if target is not None:
+            lines.append(target_line(evo, target))
         evo.insert(0, "task", pd.Categorical([task.name] * len(evo)))
         evo = with_run(evo, seed, spec.run)
         write_parquet(evo, out / "evolution.parquet")

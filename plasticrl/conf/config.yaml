@@ -37,6 +37,7 @@ evaluation:                  # the testing phase (Section 3.4; conf/evaluation_t
 evolution:                   # the training phase (Section 3.5)
   trials: 10
   generations: 100
+  target: ${oc.select:task.max_return,null}   # an evolutionary trial stops once its best fitness reaches this (nothing can beat it): the task's best possible return (cart pole: its cap), null (never stop) elsewhere
 
 ray:
   address: null              # null: start a local Ray; "auto": join a running cluster
@@ -59,7 +60,7 @@ hydra:
         plasticrl agent=sarsa task=cart_pole observability=full   the SARSA(lambda) baseline
         plasticrl +experiment=reproduce_quick                     every table and figure, reduced budget
         plasticrl -m task=mountain_car,acrobot seed=0,1           a sweep (hydra/launcher=local: parallel)
-        plasticrl +reading=onehot3 task=cart_pole                 a named reading (conf/reading: output_major, bias_first, input_major = the default, onehot3; departures: expected, horizon, sync, sync_horizon, sync_expected)
+        plasticrl +reading=onehot3 task=cart_pole                 a named reading (conf/reading: output_major, bias_first, input_major = the default, onehot3; departures: expected, horizon, sync, sync_horizon, sync_expected, input_expected)
         plasticrl +experiment=study                               readings x tasks x seeds at the paper's scale, resumable (make study)
         plasticrl +experiment=transfer transfer.missing=table4    rules tested on every task; +experiment=general: one rule for all
       Outputs: outputs/<agent>/<task>/<overrides>/ (online.parquet, evolution.parquet, rule_*.json).

@@ -108,8 +108,24 @@ def _plot_evolution(ax, evolution_df: pd.DataFrame) -> None:
         stats.index.to_numpy(), stats["mean"].to_numpy(), yerr=stats["std"].fillna(0.0).to_numpy(),
         color="black", ecolor="0.6", elinewidth=0.8, capsize=1.5, linewidth=1.2,
     )
+    _mark_target(ax, evolution_df)
     ax.set_xlabel("generation")
     ax.set_ylabel("best fitness")
+
+
+def _mark_target(ax, evolution_df: pd.DataFrame) -> None:
+    """Say how many evolutionary trials stopped at ``evolution.target`` (their curves run on flat after it) and,
+    when all did, mark the generation by which they had (the paper's "at generation 86 ... in all trials")."""
+    if "at_target" not in evolution_df or not evolution_df["at_target"].any():
+        return
+    keys = [c for c in ("seed", "run", "trial") if c in evolution_df]
+    n = evolution_df.groupby(keys, observed=True).ngroups
+    first = evolution_df[evolution_df["at_target"].astype(bool)].groupby(keys, observed=True)["generation"].min()
+    text = f"{len(first)}/{n} trials at the target (flat after it)"
+    if len(first) == n:
+        ax.axvline(int(first.max()), color="0.5", linestyle=":", linewidth=0.8)
+        text += f"; all by generation {int(first.max())}"
+    ax.text(0.98, 0.04, text, transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.3")
 
 
 def _schedule_array(p_per_episode) -> np.ndarray | None:

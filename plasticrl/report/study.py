@@ -42,7 +42,8 @@ DEFAULT_READING = "input_major"
 DEPARTURES = {"expected": "fitness: exact expectation over tie-break branches (Section 3.5 samples trials)",
               "sync": "synchronous rule (Section 5's z^-n), not the paper's ordered update",
               "horizon": "fitness over 30 episodes, last 10 (Section 3.5: 10, last 3)",
-              "sync_horizon": "sync and horizon together", "sync_expected": "sync and expected together"}
+              "sync_horizon": "sync and horizon together", "sync_expected": "sync and expected together",
+              "input_expected": "the single-protocol candidate: input-major order (the default) with the expected fitness"}
 
 
 def cell_command(run_dir: Path, task: str, reading: str, seed: int) -> str:

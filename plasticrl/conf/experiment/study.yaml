@@ -7,7 +7,7 @@
 # Narrow or widen the grid on the command line (Hydra's sweep syntax), e.g.
 #   plasticrl +experiment=study task=cart_pole,ns_mountain_car +reading=default,onehot3 seed=0,1
 # Readings (conf/reading/): default (= input_major since session 5), output_major (the previous default), bias_first,
-# input_major, onehot3; departures from Section 3.5: expected, horizon, sync, sync_horizon, sync_expected.
+# input_major, onehot3; departures from Section 3.5: expected, horizon, sync, sync_horizon, sync_expected, input_expected.
 # Parallel local jobs: hydra/launcher=local threads=1 (joblib); a cluster: hydra/launcher=slurm.
 # After the sweep the readings table is written (plasticrl.report.study): outputs/study/study.md, study.csv.
 evaluation:

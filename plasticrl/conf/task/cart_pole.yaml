@@ -6,6 +6,7 @@ name: cart_pole
 family: cart_pole
 max_steps: 100000
 reward_scale: 1.0
+max_return: ${.max_steps}  # the best possible return (+1 a step up to the cap): evolution.target's default
 physics:
   gravity: 9.8
   mass_cart: 1.0

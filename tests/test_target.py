@@ -1,0 +1,120 @@
+"""``evolution.target``: an evolutionary trial stops once its best fitness reaches the task's maximum (issue 20).
+
+Checked against the same run without a target (identical up to the stop, the same final rule) and against an
+uninterrupted run after a kill; the rows after the stop carry no evaluations and run on flat.
+"""
+
+import numpy as np
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+from plasticrl.agents import evolve as evolution
+from plasticrl.agents.common import run_id
+from plasticrl.errors import ConfigError
+from plasticrl.experiment import prepare
+
+from .conftest import compose_cfg
+
+# A cap of 40 steps: cart pole's best possible return is 40, which random rules reach within a few generations.
+SMALL = ["task=cart_pole", "task.max_steps=40", "evolution.trials=3", "evolution.generations=5", "optimizer.population=12",
+         "evaluation.trials=2", "evaluation.episodes=3", "evaluation.progress=false"]
+
+
+def _evo(out):
+    return pd.read_parquet(out / "evolution.parquet").drop(columns=["wall_s"])
+
+
+def test_default_target_is_the_tasks_maximum():
+    assert compose_cfg("task=cart_pole").evolution.target == 100000
+    assert compose_cfg("task=cart_pole", "task.max_steps=2000").evolution.target == 2000
+    for task in ("mountain_car", "acrobot", "ns_mountain_car", "mountain_car_vp"):
+        assert compose_cfg(f"task={task}").evolution.target is None, task
+
+
+def test_a_null_target_leaves_ids_and_checkpoints_as_they_were():
+    cfg = compose_cfg("task=mountain_car")
+    bare = cfg.copy()
+    OmegaConf.set_struct(bare, False)
+    del bare.evolution["target"]
+    assert run_id(cfg) == run_id(bare)
+    assert evolution.config_hash(cfg) == evolution.config_hash(bare)
+    assert run_id(compose_cfg("task=mountain_car", "evolution.target=-110")) != run_id(cfg)
+
+
+@pytest.mark.parametrize("bad", ["abc", "nan", "inf", "[1,2]", "true"])
+def test_a_bad_target_is_a_one_line_error(bad):
+    with pytest.raises(ConfigError, match="evolution.target"):
+        prepare(compose_cfg(*SMALL, f"evolution.target={bad}"))
+
+
+def test_cosyne_stops_at_the_target_and_equals_the_run_without_it_up_to_there(tmp_path):
+    with_t, without = tmp_path / "target", tmp_path / "none"
+    prepare(compose_cfg(*SMALL, "optimizer=cosyne")).run(with_t)
+    prepare(compose_cfg(*SMALL, "optimizer=cosyne", "evolution.target=null")).run(without)
+    a, b = _evo(with_t), _evo(without)
+    assert len(a) == len(b) == 15 and a["at_target"].any() and not b["at_target"].any()
+    for trial, g in a.groupby("trial"):
+        ref = b[b["trial"] == trial]
+        hit = g.loc[g["at_target"], "generation"]
+        if hit.empty:  # never reached: the same trial as without a target
+            pd.testing.assert_frame_equal(g.drop(columns=["at_target", "run"]), ref.drop(columns=["at_target", "run"]))
+            continue
+        h = int(hit.min())
+        assert (g["generation"] >= h).equals(g["at_target"])  # true from the hit on
+        cols = ["best", "mean", "worst", "best_ever", "evaluations"]
+        pd.testing.assert_frame_equal(g[g["generation"] <= h][cols].reset_index(drop=True),
+                                      ref[ref["generation"] <= h][cols].reset_index(drop=True))
+        after = g[g["generation"] > h]
+        assert (after["evaluations"] == 0).all() and after["mean"].isna().all()
+        assert (after["best"] == 40).all() and (after["best_ever"] == 40).all()
+        assert ref["best_ever"].max() == 40  # nothing beats the cap, so stopping lost nothing
+    # the hall of fame's first rule at the maximum is the one the run without a target keeps
+    assert (with_t / "rule_final.json").read_text() == (without / "rule_final.json").read_text()
+
+
+def test_cma_cosyne_stops_inside_the_generation(tmp_path):
+    out = tmp_path / "run"
+    prepare(compose_cfg(*SMALL, "optimizer.cma_iterations=4")).run(out)
+    evo = _evo(out)
+    hits = evo[evo["at_target"]].groupby("trial")["generation"].min()
+    assert len(hits) >= 1
+    per_gen = 12 * (1 + 4)
+    for trial, h in hits.items():
+        row = evo[(evo["trial"] == trial) & (evo["generation"] == h)].iloc[0]
+        assert 0 < row["evaluations"] <= per_gen  # up to the batch that hit
+        assert row["best_ever"] == 40
+    assert (evo.loc[~evo["at_target"], "evaluations"] == per_gen).all()
+    assert evo.loc[evo["at_target"], "evaluations"].sum() < per_gen * len(hits)  # some generation was cut short
+
+
+def test_resume_with_a_stopped_trial_equals_uninterrupted(tmp_path, monkeypatch):
+    cfg = compose_cfg(*SMALL, "optimizer.cma_iterations=2")
+    whole = tmp_path / "whole"
+    prepare(cfg.copy()).run(whole)
+    assert _evo(whole)["at_target"].any()
+
+    calls = {"n": 0}
+    original = evolution.Fitness.__call__
+
+    def dying(self, X):
+        calls["n"] += 1
+        if calls["n"] == 9:
+            raise KeyboardInterrupt("killed")
+        return original(self, X)
+
+    cut = tmp_path / "cut"
+    monkeypatch.setattr(evolution.Fitness, "__call__", dying)
+    with pytest.raises(KeyboardInterrupt):
+        prepare(cfg.copy()).run(cut)
+    monkeypatch.setattr(evolution.Fitness, "__call__", original)
+    prepare(cfg.copy()).run(cut)
+    pd.testing.assert_frame_equal(_evo(whole), _evo(cut))
+    pd.testing.assert_frame_equal(pd.read_parquet(whole / "online.parquet"), pd.read_parquet(cut / "online.parquet"))
+    assert (whole / "rule_final.json").read_text() == (cut / "rule_final.json").read_text()
+
+
+def test_target_line_counts_trials_and_generations():
+    evo = pd.DataFrame({"trial": [0, 0, 1, 1], "generation": [0, 1, 0, 1], "at_target": [False, True, False, False]})
+    assert evolution.target_line(evo, 100000.0) == "training: 1/2 trials reached the target 100000 (at generation 1)"
+    assert np.isnan(evolution._flat_rows(0, [3], 5.0)[0]["mean"])

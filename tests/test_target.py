@@ -40,6 +40,13 @@ def test_a_null_target_leaves_ids_and_checkpoints_as_they_were():
     assert run_id(cfg) == run_id(bare)
     assert evolution.config_hash(cfg) == evolution.config_hash(bare)
     assert run_id(compose_cfg("task=mountain_car", "evolution.target=-110")) != run_id(cfg)
+    # cart pole's max_return matters only as the target's default: without a target, the id of before
+    pole = compose_cfg("task=cart_pole", "evolution.target=null")
+    bare = pole.copy()
+    OmegaConf.set_struct(bare, False)
+    del bare.evolution["target"], bare.task["max_return"]
+    assert run_id(pole) == run_id(bare) and evolution.config_hash(pole) == evolution.config_hash(bare)
+    assert run_id(compose_cfg("task=cart_pole")) != run_id(pole)
 
 
 @pytest.mark.parametrize("bad", ["abc", "nan", "inf", "[1,2]", "true"])

@@ -83,11 +83,14 @@ SHAPING_NODES = {
 
 
 def drop_unset_target(body: dict) -> dict:
-    """Leave ``evolution.target`` out of an id while it is null: a run without a target is the run it was before
-    the key existed, so its id (and its checkpoint) stay valid."""
-    evo = body.get("evolution")
+    """Leave out of an id what changes no number by itself: ``evolution.target`` while it is null (a run without a
+    target is the run it was before the key existed, so its id and checkpoint stay valid) and ``task.max_return``
+    (it reaches the numbers only as the target's default, which the id holds resolved)."""
+    evo, task = body.get("evolution"), body.get("task")
     if isinstance(evo, dict) and evo.get("target", 0) is None:
         evo.pop("target")
+    if isinstance(task, dict):
+        task.pop("max_return", None)
     return body
 
 

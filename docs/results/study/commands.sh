@@ -23,9 +23,10 @@ $PL +experiment=study seed=0,1,2 +reading=output_major,bias_first,input_major,on
 #    python -m plasticrl.report.study outputs/study outputs/study_reduced --commands
 # 3. cart pole and NS mountain car at reduced budgets (the paper's scale does not fit 2 cores in a session):
 #    cart pole 3 x 100 generations with every episode capped at 2000 steps (training and testing);
-#    NS mountain car 1 x 20 generations (30 x 3000 testing)
+#    NS mountain car 1 x 20 generations (30 x 3000 testing). These ran before evolution.target existed (every
+#    trial ran all its generations): today's equivalent adds evolution.target=null (cells.csv's commands do)
 $PL +experiment=study task=cart_pole +reading=output_major,input_major,onehot3,sync,bias_first seed=0 evolution.trials=3 \
-    task.max_steps=2000 threads=1 hydra.sweep.dir=outputs/study_reduced
+    task.max_steps=2000 evolution.target=null threads=1 hydra.sweep.dir=outputs/study_reduced
 $PL +experiment=study task=ns_mountain_car +reading=input_major,output_major,sync,onehot3 seed=0 evolution.trials=1 \
     evolution.generations=20 threads=1 hydra.sweep.dir=outputs/study_reduced
 # 4. issue "synchronous rules": does a fitness that sees more close sync's train/test gap?
@@ -36,7 +37,7 @@ $PL +experiment=study seed=0 task=mountain_car +reading=sync_expected threads=1
 $PL +experiment=study seed=3,4 +reading=output_major,bias_first,input_major,onehot3,sync threads=1
 $PL +experiment=study seed=1,2 +reading=sync_horizon threads=1
 $PL +experiment=study task=cart_pole +reading=input_major,output_major,onehot3,sync seed=1,2 evolution.trials=3 \
-    task.max_steps=2000 threads=1 hydra.sweep.dir=outputs/study_reduced
+    task.max_steps=2000 evolution.target=null threads=1 hydra.sweep.dir=outputs/study_reduced
 # 6. the session's last minutes: seed 4 of mountain car's readings, acrobot's sync seed 3 (resumed) and seed 4
 $PL +experiment=study seed=4 task=mountain_car +reading=bias_first,input_major,onehot3,sync threads=1
 $PL +experiment=study seed=3 task=acrobot +reading=sync threads=1

@@ -40,7 +40,7 @@ def test_the_papers_settings_are_the_defaults(task):
 
 def test_each_group_owns_its_keys():
     cfg = compose_cfg("task=cart_pole")
-    assert set(cfg.task) == {"name", "family", "max_steps", "reward_scale", "physics", "observation", "schedule", "fitness"}
+    assert set(cfg.task) == {"name", "family", "max_steps", "max_return", "reward_scale", "physics", "observation", "schedule", "fitness"}
     assert "cma_iterations" not in compose_cfg("task=acrobot").optimizer  # CMA keys only in cma_cosyne
     assert compose_cfg("task=cart_pole", "optimizer=cosyne").optimizer.name == "cosyne"  # the command line wins
 

@@ -65,6 +65,14 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     assert runs.loc[("acrobot", "rule_profile"), "runs"] == 3 and not (sweep / "mountain_car_vp" / "profile").exists()
     text = (sweep / "report.md").read_text()
     assert "| Rule (best), per-task profile" in text and "Acrobot: `+reading=bias_first`" in text
+    # table2.csv: one row per cell, its reading and budget as the runs' configs and tables say
+    csv = pd.read_csv(sweep / "table2.csv").set_index(["task", "agent"])
+    assert list(csv.columns) == ["reading", "budget", "seeds", "median", "min", "max", "paper"]
+    assert csv.loc[("acrobot", "rule_final"), ["reading", "budget", "seeds"]].tolist() == ["default", "1 x 2, cap 200", 3]
+    assert csv.loc[("acrobot", "rule_profile"), "reading"] == "bias_first"
+    assert csv.loc[("acrobot", "sarsa_full"), ["reading", "budget"]].tolist() == ["-", "cap 200"]
+    assert csv.loc[("acrobot", "rule_final"), "median"] == runs.loc[("acrobot", "rule_final"), "median"]
+    assert csv.loc[("cart_pole", "rule_final"), "paper"] == TABLE2["cart_pole"]["rule_final"]
     # rerunning resumes: every part is found done, nothing is recomputed
     again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, *PROFILE, env=cli_env)
     assert again.returncode == 0 and "evolve: done earlier" in again.stdout

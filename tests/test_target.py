@@ -125,3 +125,15 @@ def test_target_line_counts_trials_and_generations():
     evo = pd.DataFrame({"trial": [0, 0, 1, 1], "generation": [0, 1, 0, 1], "at_target": [False, True, False, False]})
     assert evolution.target_line(evo, 100000.0) == "training: 1/2 trials reached the target 100000 (at generation 1)"
     assert np.isnan(evolution._flat_rows(0, [3], 5.0)[0]["mean"])
+
+
+def test_study_cells_count_trials_and_test_trials_at_the_target():
+    from plasticrl.report.study import target_columns
+
+    evo = pd.DataFrame({"trial": [0, 0, 1, 1, 2, 2], "generation": [0, 1, 0, 1, 0, 1],
+                        "at_target": [False, True, True, True, False, False]})
+    per_trial = pd.Series([40.0, 39.5, 40.0])
+    assert target_columns(evo, per_trial, 40) == {"trials_at_target": 2, "target_generations": "1 0",
+                                                  "test_trials_at_target": 2}
+    assert target_columns(evo, per_trial, None)["trials_at_target"] is None
+    assert target_columns(evo.drop(columns="at_target"), per_trial, 40)["test_trials_at_target"] is None

@@ -10,7 +10,8 @@ Files written into ``out_dir``:
 * ``figure1.png`` (if there are online or evolution rows), ``figure2a.png``
   (if the online table has ``ns_mountain_car``), ``figure2b.png`` (if a
   generalisation table is given);
-* ``table2.parquet``, ``per_trial_means.parquet`` and, with a Table 1 input,
+* ``table2.parquet``, ``per_trial_means.parquet``, from :func:`redraw` ``table2.csv`` (one row per cell with
+  its reading and budget: :func:`table2_csv`) and, with a Table 1 input,
   ``table1_comparison.parquet`` (names differ from the inputs so a report
   written inside a run folder never shadows them in a later :func:`redraw`).
 """
@@ -413,6 +414,74 @@ def read_tables(paths: Iterable[Path]) -> pd.DataFrame | None:
     return categorise(pd.concat(frames, ignore_index=True))
 
 
+#: ``table2.csv``'s columns (one row per Table 2 cell; committed under docs/results/reproduce/<budget>/).
+TABLE2_CSV_COLUMNS = ("task", "agent", "reading", "budget", "seeds", "median", "min", "max", "paper")
+
+#: Agents trained by evolution (their budget names trials x generations); the readings touch only rules.
+EVOLVED_AGENTS = ("rule_gen0", "rule_final", "rule_profile_gen0", "rule_profile")
+
+
+def _run_config(table: Path, stop: Path) -> dict:
+    """The composed config of the run that wrote ``table``: the nearest ``.hydra/config.yaml`` at or above its
+    folder, up to ``stop``, read as YAML data (never code); ``{}`` if none."""
+    import yaml
+
+    for folder in [table.parent, *table.parent.parents]:
+        cfg = folder / ".hydra" / "config.yaml"
+        if cfg.is_file():
+            try:
+                data = yaml.safe_load(cfg.read_text(encoding="utf-8"))
+            except (OSError, yaml.YAMLError) as exc:
+                raise ConfigError("report", f"{cfg} is not readable YAML ({type(exc).__name__})") from None
+            return data if isinstance(data, dict) else {}
+        if folder == stop or stop not in folder.parents:
+            break
+    return {}
+
+
+def task_budgets(online_paths: Iterable[Path], evolution_df: pd.DataFrame | None, root: Path) -> dict[str, dict]:
+    """task -> ``{"evolved": "10 x 100, cap 100000", "other": "cap 100000"}``: evolutionary trials x generations
+    (the most any run of the task ran) and the episode cap of its runs' configs (``task.max_steps``)."""
+    caps: dict[str, set] = {}
+    for path in online_paths:
+        cfg = _run_config(Path(path), Path(root))
+        task = (cfg.get("task") or {}) if isinstance(cfg.get("task"), dict) else {}
+        if "name" in task and "max_steps" in task:
+            caps.setdefault(str(task["name"]), set()).add(int(task["max_steps"]))
+    shape: dict[str, tuple[int, int]] = {}
+    if evolution_df is not None and not evolution_df.empty:
+        keys = [c for c in ("seed", "run") if c in evolution_df.columns]
+        for task, g in evolution_df.assign(task=evolution_df["task"].astype(str)).groupby("task"):
+            trials = int(g.groupby(keys, observed=True)["trial"].nunique().max()) if keys else int(g["trial"].nunique())
+            shape[task] = (trials, int(g["generation"].max()) + 1)
+    out = {}
+    for task in set(caps) | set(shape):
+        cap = caps.get(task)
+        cap_text = f"cap {max(cap)}" if cap and len(cap) == 1 else (f"cap {min(cap)}-{max(cap)}" if cap else "")
+        evolved = ", ".join(t for t in (f"{shape[task][0]} x {shape[task][1]}" if task in shape else "", cap_text) if t)
+        out[task] = {"evolved": evolved, "other": cap_text}
+    return out
+
+
+def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str, Mapping]) -> pd.DataFrame:
+    """Table 2 as ``table2.csv`` (:data:`TABLE2_CSV_COLUMNS`): one row per (task, agent) of :func:`table2_long`;
+    ``reading`` is the per-task profile's preset for the profile's agents, ``default`` for the other rules (the
+    uniform default), ``-`` for SARSA; ``seeds`` the runs pooled in the cell."""
+    profile = {}
+    if "reading" in online_df.columns:
+        rows = online_df.dropna(subset=["reading"]).astype({"task": str, "reading": str})
+        profile = rows.groupby("task")["reading"].first().to_dict()
+    records = []
+    for r in long.itertuples(index=False):
+        task, agent = str(r.task), str(r.agent)
+        reading = profile.get(task, "?") if agent.startswith("rule_profile") else ("-" if agent.startswith("sarsa") else "default")
+        b = budgets.get(task, {})
+        records.append({"task": task, "agent": agent, "reading": reading,
+                        "budget": b.get("evolved" if agent in EVOLVED_AGENTS else "other", ""),
+                        "seeds": int(r.runs), "median": r.median, "min": r.min, "max": r.max, "paper": r.paper})
+    return pd.DataFrame(records, columns=list(TABLE2_CSV_COLUMNS))
+
+
 def redraw(
     run_dirs_or_glob,
     out_dir,
@@ -435,7 +504,13 @@ def redraw(
     tables = {role: read_tables(paths) for role, paths in inputs.items()}
     meta = {**dict(meta or {}),
             "sources": {role: ", ".join(map(str, paths)) for role, paths in inputs.items() if paths}}
-    return write_report(
+    report = write_report(
         out_dir, tables["online"], tables["evolution"], tables["table1"], tables["generalisation"],
         p_schedule, gen_schedule, meta, samples=samples,
     )
+    long = pd.read_parquet(Path(out_dir) / "table2_runs.parquet")
+    if not long.empty:
+        roots = _expand(run_dirs_or_glob)
+        budgets = task_budgets(inputs["online"], tables["evolution"], roots[0] if len(roots) == 1 else Path("/"))
+        table2_csv(long, tables["online"], budgets).to_csv(Path(out_dir) / "table2.csv", index=False)
+    return report

@@ -32,7 +32,7 @@ from .tables import format_number, format_spread, to_markdown
 #: Columns of :func:`summarise_run`'s rows, in order.
 CELL_COLUMNS = ("task", "reading", "scale", "seed", "run", "evolution_trials", "generations", "train_fitness", "test_gen0",
                 "test_final", "test_final_min_trial", "test_final_max_trial", "test_trials", "branches_final",
-                "wall_s", "command")
+                "wall_s", "command", "trials_at_target", "target_generations", "test_trials_at_target")
 
 #: The reading the uniform default composes to (conf/config.yaml), chosen by :func:`choose` over seeds 0-2;
 #: tests/test_study.py holds this, the config and the committed cells together.
@@ -121,7 +121,20 @@ def summarise_run(run_dir: Path, task: str, reading: str, seed: int) -> dict:
         "wall_s": round(float(evo["wall_s"].sum()), 1), "command": cell_command(run_dir, task, reading, seed),
     }
     row["scale"] = scale_label(row, max_steps, _default_max_steps(task))
+    target = OmegaConf.select(OmegaConf.load(cfg_path), "evolution.target") if cfg_path.exists() else None
+    row.update(target_columns(evo, per_trial, target))
     return row
+
+
+def target_columns(evo: pd.DataFrame, per_trial: pd.Series, target) -> dict:
+    """With ``evolution.target`` set: how many evolutionary trials reached it, the generation at which each did
+    (space-separated, by trial), and how many test trials of the best rule average the target over the last
+    episodes (cart pole: balanced the whole window). Empty without a target (or a table from before the column)."""
+    if target is None or "at_target" not in evo.columns:
+        return {"trials_at_target": None, "target_generations": None, "test_trials_at_target": None}
+    first = evo[evo["at_target"].astype(bool)].groupby("trial")["generation"].min().sort_index()
+    return {"trials_at_target": int(len(first)), "target_generations": " ".join(str(int(g)) for g in first),
+            "test_trials_at_target": int((per_trial >= float(target)).sum())}
 
 
 def collect(root: Path) -> pd.DataFrame:

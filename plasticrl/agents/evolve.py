@@ -37,21 +37,21 @@ from ..config import config_int
 from ..envs import Task
 from ..errors import ConfigError, require
 from ..io import load_checkpoint, save_checkpoint, save_rule, with_run, write_parquet
-from ..optim import CMACoSyNe, CoSyNe
+from ..optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
 from ..progress import Progress
 from ..rng import stream_seed
 from ..branches import expected_returns
 from ..simulate import Simulator
 from .common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 
-OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe}
+OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}
 #: The config nodes that shape training: a checkpoint resumes only under the same values.
 TRAINING_KEYS = ("task", "optimizer", "rule", "policy", "evolution", "seed", "observability")
 CHECKPOINT = "checkpoint.npz"
 
 
 def make_optimizer(ocfg: DictConfig, n_weights: int, rng: np.random.Generator):
-    """CoSyNe or CMA-CoSyNe from ``cfg.optimizer``; bad values raise ConfigError naming the key."""
+    """The optimiser ``cfg.optimizer`` names (:data:`OPTIMIZERS`); bad values raise ConfigError naming the key."""
     name = ocfg.name
     require(name in OPTIMIZERS, "optimizer.name", f"must be one of {list(OPTIMIZERS)}, got {name!r}")
     settings = {k: v for k, v in OmegaConf.to_container(ocfg, resolve=True).items() if k != "name"}

@@ -4,6 +4,9 @@
 * :class:`OnePlusOneCMA` -- a batch of (1+1)-CMA-ES instances with the Cholesky update (Igel, Suttorp & Hansen
   2006; Suttorp, Hansen & Igel 2009).
 * :class:`CMACoSyNe` -- the paper's memetic CMA-CoSyNe: CoSyNe with a (1+1)-CMA-ES local search as fitness.
+* :class:`CMAES` -- full CMA-ES (Hansen & Ostermeier 2001) through pycma, checkpointed by replay (issue 22's
+  field baseline).
+* :class:`OpenAIES` -- OpenAI-ES (Salimans et al. 2017) with Najarro & Risi's (2020) settings (field baseline).
 
 Each has ``ask()`` / ``tell(fitness)`` over plain numpy arrays and ``state_dict()`` / ``load_state_dict()`` for
 checkpoints; hyper-parameters are validated at construction (bad values raise
@@ -13,6 +16,8 @@ checkpoints; hyper-parameters are validated at construction (bad values raise
 from .cmaes import VARIANTS, CMAParams, MinimiseResult, OnePlusOneCMA, minimise, rank_one_update, spawn_generators
 from .cosyne import CoSyNe, CoSyNeParams, cauchy_mutation, one_point_crossover, permute_subpopulations
 from .memetic import CMACoSyNe, LocalSearchResult, cma_local_search
+from .openai_es import OpenAIES, centred_ranks
+from .pycma_es import CMAES
 
 __all__ = [
     "VARIANTS",
@@ -30,4 +35,7 @@ __all__ = [
     "CMACoSyNe",
     "LocalSearchResult",
     "cma_local_search",
+    "CMAES",
+    "OpenAIES",
+    "centred_ranks",
 ]

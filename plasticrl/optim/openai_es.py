@@ -16,8 +16,9 @@ One generation, ``N = population`` (even), mean ``theta``, step ``sigma``:
    antithetic pair sums to ``2 theta``;
 2. the shaped fitness: ``F_i - weight_decay * mean(x_i^2)`` (HebbianMetaLearning's ``worker_process_hebb``
    adds ``-0.01 mean(coeffs^2)`` to every reward before ranking), then centred ranks in ``[-0.5, 0.5]``
-   (:func:`centred_ranks`; ties share their mean rank), then standardised to unit variance (HebbianMetaLearning's
-   ``_update_coeffs``; a generation of equal shaped fitness gives zeros, where that code would raise);
+   (:func:`centred_ranks`; ties share their mean rank, where the published codes rank ties by sample index), then
+   standardised to unit variance (HebbianMetaLearning's ``_update_coeffs``; a generation of equal shaped fitness
+   gives zeros: no step);
 3. the gradient estimate ``g = (1 / (N sigma)) sum_i z_i eps_i`` (``eps_i`` the signed direction of candidate i);
 4. ``update=adam`` (default; Salimans et al.): ``theta += a m / (sqrt(v) + adam_epsilon)`` with Adam's moments
    of ``g`` and the bias-corrected step ``a = learning_rate sqrt(1 - beta2^t) / (1 - beta1^t)`` (es-starter's

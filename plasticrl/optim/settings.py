@@ -11,7 +11,7 @@ The field's baselines (issue 22), with the sources of their defaults in ``docs/s
 through pycma (Hansen's ``cma`` package; population ``null`` is pycma's ``4 + floor(3 ln n)``, ``sigma0 = 0.5``
 a quarter of the initial range's width, started at its centre) and OpenAI-ES (Salimans et al. 2017, with the
 published settings of Najarro & Risi 2020's HebbianMetaLearning: population 200, sigma 0.1 decaying by 0.999
-to 0.01, a fitness penalty of 0.01 mean(w^2), mean started N(0, 1); Adam with Salimans et al.'s step size 0.01).
+to 0.01, a fitness penalty of 0.01 mean(w^2), mean started N(0, 1); Adam with step size 0.05, Salimans et al.'s step/noise ratio 0.01/0.02 at sigma 0.1).
 
 :func:`initial_point` and the ``check_*`` helpers are shared by those optimisers.
 """
@@ -68,7 +68,7 @@ class OpenAIESSettings:
     sigma_decay: float = 0.999  # sigma *= 0.999 while sigma > sigma_min (HebbianMetaLearning)
     sigma_min: float = 0.01
     update: str = "adam"  # adam (Salimans et al. 2017) | sgd (HebbianMetaLearning's plain step)
-    learning_rate: float = 0.01  # Adam step size (Salimans et al.'s es-starter); HebbianMetaLearning's sgd: 0.2
+    learning_rate: float = 0.05  # Adam step: 0.5 sigma, es-starter's 0.01 / 0.02; HebbianMetaLearning's sgd: 0.2
     learning_rate_decay: float = 1.0  # HebbianMetaLearning: 0.995 while learning_rate > learning_rate_min
     learning_rate_min: float = 0.001
     adam_beta1: float = 0.9

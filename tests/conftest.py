@@ -21,6 +21,25 @@ def make_task(name: str, observability: str = "partial", *overrides: str):
     return build_task(cfg.task, observability)
 
 
+def resumed_and_whole(make, evaluate, total: int, cut: int, tmp_path):
+    """An optimiser run ``total`` generations straight, and one checkpointed after ``cut`` (through the checkpoint
+    file format), restored into a fresh ``make()`` and run to ``total``: ``(resumed, whole, restored_at_cut)``."""
+    from plasticrl.io import load_checkpoint, save_checkpoint
+
+    whole, first = make(), make()
+    for _ in range(total):
+        whole.run_generation(evaluate)
+    for _ in range(cut):
+        first.run_generation(evaluate)
+    save_checkpoint(tmp_path / "opt.npz", {"opt": first.state_dict()}, "test")
+    resumed = make()
+    resumed.load_state_dict(load_checkpoint(tmp_path / "opt.npz", "test")["opt"])
+    at_cut = (resumed.generation, resumed.evaluations, resumed.best_f, resumed.best_x.copy(), first)
+    for _ in range(total - cut):
+        resumed.run_generation(evaluate)
+    return resumed, whole, at_cut
+
+
 @pytest.fixture(scope="session")
 def cli_env():
     env = dict(os.environ)

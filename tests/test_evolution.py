@@ -22,7 +22,8 @@ def _tables(out):
     return evo, pd.read_parquet(out / "online.parquet"), (out / "rule_final.json").read_text()
 
 
-@pytest.mark.parametrize("task, opt", [("acrobot", "cosyne"), ("cart_pole", "cma_cosyne")])
+@pytest.mark.parametrize("task, opt", [("acrobot", "cosyne"), ("cart_pole", "cma_cosyne"), ("mountain_car", "cmaes"),
+                                       ("acrobot", "openai_es")])
 def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt):
     extra = ["task.max_steps=300", "optimizer.cma_iterations=2"] if task == "cart_pole" else []
     cfg = compose_cfg(f"task={task}", f"optimizer={opt}", *SMALL, *extra)

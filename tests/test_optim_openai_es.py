@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from plasticrl.errors import ConfigError
-from plasticrl.io import load_checkpoint, save_checkpoint
 from plasticrl.optim import OpenAIES, centred_ranks
+
+from .conftest import resumed_and_whole
 
 
 def neg_sphere(X):
@@ -70,17 +71,10 @@ def test_improves_a_sphere(settings):
 
 
 def test_same_seed_same_run_and_checkpoint_roundtrip(tmp_path):
-    whole = OpenAIES(5, np.random.default_rng([0, 2]), population=12)
-    for _ in range(9):
-        whole.run_generation(neg_sphere)
-    cut = OpenAIES(5, np.random.default_rng([0, 2]), population=12)
-    for _ in range(4):
-        cut.run_generation(neg_sphere)
-    save_checkpoint(tmp_path / "c.npz", {"opt": cut.state_dict()}, "test")
-    resumed = OpenAIES(5, np.random.default_rng([9, 9]), population=12)  # another stream: the state must carry it
-    resumed.load_state_dict(load_checkpoint(tmp_path / "c.npz", "test")["opt"])
-    for _ in range(5):
-        resumed.run_generation(neg_sphere)
+    seeds = iter([[0, 2], [0, 2], [9, 9]])  # the restored one starts from another stream: the state must carry it
+    make = lambda: OpenAIES(5, np.random.default_rng(next(seeds)), population=12)  # noqa: E731
+    resumed, whole, (gen, evals, *_rest) = resumed_and_whole(make, neg_sphere, 9, 4, tmp_path)
+    assert (gen, evals) == (4, 48)
     np.testing.assert_array_equal(resumed.ask(), whole.ask())
     for k, v in whole.state_dict().items():
         if k != "rng_state":

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from plasticrl.errors import ConfigError
-from plasticrl.io import load_checkpoint, save_checkpoint
 from plasticrl.optim import CMAES
+
+from .conftest import resumed_and_whole
 
 cma = pytest.importorskip("cma")
 
@@ -87,20 +88,9 @@ def test_nan_fitness_is_worst():
 
 
 def test_checkpoint_roundtrip_mid_run_continues_identically(tmp_path):
-    whole = CMAES(5, np.random.default_rng([0, 1]), population=7)
-    for _ in range(8):
-        whole.run_generation(neg_rosenbrock)
-    cut = CMAES(5, np.random.default_rng([0, 1]), population=7)
-    for _ in range(3):
-        cut.run_generation(neg_rosenbrock)
-    save_checkpoint(tmp_path / "c.npz", {"opt": cut.state_dict()}, "test")
-    state = load_checkpoint(tmp_path / "c.npz", "test")["opt"]
-    resumed = CMAES(5, np.random.default_rng([0, 1]), population=7)
-    resumed.load_state_dict(state)
-    assert resumed.generation == 3 and resumed.evaluations == 21
-    assert resumed.best_f == cut.best_f and np.array_equal(resumed.best_x, cut.best_x)
-    for _ in range(5):
-        resumed.run_generation(neg_rosenbrock)
+    make = lambda: CMAES(5, np.random.default_rng([0, 1]), population=7)  # noqa: E731
+    resumed, whole, (gen, evals, best_f, best_x, cut) = resumed_and_whole(make, neg_rosenbrock, 8, 3, tmp_path)
+    assert (gen, evals, best_f) == (3, 21, cut.best_f) and np.array_equal(best_x, cut.best_x)  # the replayed hall of fame
     np.testing.assert_array_equal(resumed.ask(), whole.ask())
     assert resumed.best_f == whole.best_f and resumed.sigma == whole.sigma
 

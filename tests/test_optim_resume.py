@@ -1,8 +1,7 @@
-"""The field's optimisers (optimizer=cmaes, openai_es) in real evolve runs: a run killed after a checkpoint and
-rerun ends with the same tables as an uninterrupted one, in process and as a killed ``plasticrl`` subprocess;
-bad optimizer values give the command's one-line error."""
+"""The field's optimisers (optimizer=cmaes, openai_es) from the command line: a ``plasticrl`` subprocess killed
+after its first checkpoint and rerun ends with the same tables as an uninterrupted one (the in-process kill and
+resume of every optimiser is in test_evolution.py); bad optimizer values give the command's one-line error."""
 
-import os
 import signal
 import subprocess
 import sys
@@ -11,21 +10,11 @@ import time
 import pandas as pd
 import pytest
 
-from plasticrl.agents import evolve as evolution
-from plasticrl.experiment import prepare
 from plasticrl.io import load_checkpoint
 
-from .conftest import compose_cfg
+from .test_evolution import _tables
 
 pytest.importorskip("cma")
-
-SMALL = ["evolution.trials=2", "evolution.generations=4", "optimizer.population=8",
-         "evaluation.trials=2", "evaluation.episodes=3", "evaluation.progress=false"]
-
-
-def _tables(out):
-    evo = pd.read_parquet(out / "evolution.parquet").drop(columns=["wall_s"])
-    return evo, pd.read_parquet(out / "online.parquet"), (out / "rule_final.json").read_text()
 
 
 def _assert_same(a_dir, b_dir):
@@ -34,33 +23,6 @@ def _assert_same(a_dir, b_dir):
             pd.testing.assert_frame_equal(a, b)
         else:
             assert a == b
-
-
-@pytest.mark.parametrize("task, opt", [("mountain_car", "cmaes"), ("acrobot", "openai_es")])
-def test_in_process_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt):
-    cfg = compose_cfg(f"task={task}", f"optimizer={opt}", *SMALL)
-    whole = tmp_path / "whole"
-    prepare(cfg.copy()).run(whole)
-    calls = {"n": 0}
-    original = evolution.Fitness.__call__
-
-    def dying(self, X):
-        calls["n"] += 1
-        if calls["n"] == 3:  # the third generation of the first trial
-            raise KeyboardInterrupt("killed")
-        return original(self, X)
-
-    cut = tmp_path / "cut"
-    monkeypatch.setattr(evolution.Fitness, "__call__", dying)
-    with pytest.raises(KeyboardInterrupt):
-        prepare(cfg.copy()).run(cut)
-    assert len(load_checkpoint(cut / "checkpoint.npz", "evolution")["rows"]) == 2
-    monkeypatch.setattr(evolution.Fitness, "__call__", original)
-    prepare(cfg.copy()).run(cut)
-    _assert_same(whole, cut)
-    evo = pd.read_parquet(whole / "evolution.parquet")
-    assert (evo["evaluations"] == 8).all() and len(evo) == 8
-    assert all(g["best_ever"].is_monotonic_increasing for _, g in evo.groupby("trial"))
 
 
 CLI_ARGS = ["task=mountain_car", "optimizer=cmaes", "evolution.trials=2", "evolution.generations=6",
@@ -83,7 +45,7 @@ def test_cli_killed_after_first_checkpoint_and_rerun_gives_identical_tables(tmp_
         deadline = time.monotonic() + 1800
         while not (cut / "checkpoint.npz").exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.01)
-        os.kill(proc.pid, signal.SIGKILL)
+        proc.kill()  # SIGKILL; nothing if the run already ended
     finally:
         proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL, "the run ended before it could be killed"

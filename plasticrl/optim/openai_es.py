@@ -6,7 +6,8 @@ alternative to reinforcement learning.* arXiv:1703.03864 (Algorithm 2, mirrored 
 centred ranks, Adam; code: github.com/openai/evolution-strategies-starter). E. Najarro & S. Risi (2020).
 *Meta-learning through Hebbian plasticity in random networks.* NeurIPS 2020 (code:
 github.com/enajx/HebbianMetaLearning, ``evolution_strategy_hebb.py`` and ``train_hebb.py``, whose published
-settings are the defaults here). The reproduced paper itself uses CoSyNe / CMA-CoSyNe (Section 3.3); this is
+settings are the defaults here, except the update: that code takes a plain gradient step, Salimans et al. and issue
+22 use Adam, the default). The reproduced paper itself uses CoSyNe / CMA-CoSyNe (Section 3.3); this is
 issue 22's field baseline.
 
 One generation, ``N = population`` (even), mean ``theta``, step ``sigma``:

@@ -67,6 +67,15 @@ def test_ask_twice_same_and_defaults():
     assert es.generation == 0 and es.sigma == 0.5
 
 
+def test_state_with_a_pending_ask_gives_the_same_candidates():
+    es = CMAES(4, 11, population=6)
+    es.run_generation(neg_sphere)
+    pending = es.ask()  # asked, not yet told: the state holds only the told generations
+    other = CMAES(4, 0, population=6)  # another seed: the state must carry it
+    other.load_state_dict(es.state_dict())
+    np.testing.assert_array_equal(other.ask(), pending)
+
+
 @pytest.mark.parametrize("fun, n, gens, tol", [(neg_sphere, 6, 150, 1e-10), (neg_rosenbrock, 5, 600, 1e-8)])
 def test_solves_closed_form(fun, n, gens, tol):
     es = CMAES(n, 3)

@@ -55,10 +55,11 @@ def test_a_bad_target_is_a_one_line_error(bad):
         prepare(compose_cfg(*SMALL, f"evolution.target={bad}"))
 
 
-def test_cosyne_stops_at_the_target_and_equals_the_run_without_it_up_to_there(tmp_path):
+@pytest.mark.parametrize("opt", ["cosyne", "cmaes", "openai_es"])  # one batch per generation
+def test_a_trial_stops_at_the_target_and_equals_the_run_without_it_up_to_there(tmp_path, opt):
     with_t, without = tmp_path / "target", tmp_path / "none"
-    prepare(compose_cfg(*SMALL, "optimizer=cosyne")).run(with_t)
-    prepare(compose_cfg(*SMALL, "optimizer=cosyne", "evolution.target=null")).run(without)
+    prepare(compose_cfg(*SMALL, f"optimizer={opt}")).run(with_t)
+    prepare(compose_cfg(*SMALL, f"optimizer={opt}", "evolution.target=null")).run(without)
     a, b = _evo(with_t), _evo(without)
     assert len(a) == len(b) == 15 and a["at_target"].any() and not b["at_target"].any()
     for trial, g in a.groupby("trial"):

@@ -108,3 +108,12 @@ def paper_label(task):
     from plasticrl import paper
 
     return paper.task_label(task)
+
+
+def test_the_criterion_compares_only_tasks_every_candidate_was_measured_on():
+    # A and B on mountain car and acrobot, seeds 0-2; cart pole at the paper's scale only under A, seed 0
+    c = cells({("A", "mountain_car"): [-105.0] * 3, ("A", "acrobot"): [-90.0] * 3,
+               ("B", "mountain_car"): [-110.0] * 3, ("B", "acrobot"): [-80.0] * 3, ("A", "cart_pole"): [900.0]})
+    crit = docs.criterion_cells(c)
+    assert set(crit["task"]) == {"mountain_car", "acrobot"} and set(crit["seed"]) == {0, 1, 2}
+    assert study.choose(crit, min_seeds=3)[0] == "B"  # worst gaps: A 21.6%, B 8.1%

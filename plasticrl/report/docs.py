@@ -37,12 +37,16 @@ CHOICE_SEEDS = {0, 1, 2}
 
 
 def criterion_cells(cells: pd.DataFrame) -> pd.DataFrame:
-    """The paper-scale cells the criterion compares: seeds 0-2 (:data:`CHOICE_SEEDS`), those of them that every
-    candidate reading (not a departure) has on every paper-scale task, so each is judged on the same draws."""
+    """The paper-scale cells the criterion compares: the tasks every candidate reading (not a departure) was
+    measured on (mountain car and acrobot; cart pole and NS ran only the default and its profile), and of seeds
+    0-2 (:data:`CHOICE_SEEDS`) those every candidate has on each of them, so each is judged on the same draws."""
     from .study import DEPARTURES
 
     paper_scale = cells[cells["scale"] == "paper"]
     cand = paper_scale[~paper_scale["reading"].isin(list(DEPARTURES))]
+    readings = set(cand["reading"])
+    shared = [t for t, g in cand.groupby("task") if set(g["reading"]) == readings]
+    paper_scale, cand = paper_scale[paper_scale["task"].isin(shared)], cand[cand["task"].isin(shared)]
     seeds = None
     for _, g in cand.groupby(["reading", "task"]):
         seeds = set(g["seed"]) if seeds is None else seeds & set(g["seed"])
@@ -122,7 +126,8 @@ def _table2_study(results: Path) -> str:
     crit = criterion_cells(cells)
     default, _, profile = choose(crit, min_seeds=crit["seed"].nunique())
     default = default or study.DEFAULT_READING
-    profile.update(choose(cells[cells["scale"] != "paper"], min_seeds=1)[2])  # the reduced budgets' columns
+    judged = cells.index.isin(crit.index) | ((cells["scale"] == "paper") & cells["task"].isin(set(crit["task"])))
+    profile.update(choose(cells[~judged], min_seeds=1)[2])  # the other columns: reduced budgets, tasks outside the criterion
     t = readings_table(cells)
     rows = []
     for column, g in t.groupby("column", sort=False):

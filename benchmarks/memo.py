@@ -28,7 +28,7 @@ def _steps_simulated(sim, W, T, E, seed):
 
     t0 = time.perf_counter()
     if sim.memo:
-        jobs, source, _, _ = memo_plan(sim, W, T, E, seed, 0, 0)
+        jobs, source, _, _ = memo_plan(sim.run_jobs, sim.max_ties, W, T, E, seed, 0, 0)
         wall = time.perf_counter() - t0
         return jobs.returns[source.reshape(-1)], int(jobs.steps.sum()), wall
     ro = sim.run(W, T, E, seed)

@@ -105,8 +105,11 @@ def distinct_branches(jobs, rows) -> int:
     return len(seen)
 
 
-def memo_plan(sim, W: np.ndarray, T: int, E: int, seed: int, first_trial: int, first_rule: int):
+def memo_plan(run_jobs, max_ties: int, W: np.ndarray, T: int, E: int, seed: int, first_trial: int, first_rule: int):
     """Every trial of every rule, each distinct branch simulated about once.
+
+    ``run_jobs``: the job runner (:meth:`plasticrl.simulate.Simulator.run_jobs`'s signature), called once
+    per wave; ``max_ties``: the ties its logs keep.
 
     Returns ``(jobs, source[P, T], branches[P], simulated)``: trial ``k`` of rule ``i`` is row
     ``source[i, k]`` of ``jobs``.
@@ -120,7 +123,7 @@ def memo_plan(sim, W: np.ndarray, T: int, E: int, seed: int, first_trial: int, f
     known: list[list[int]] = [[] for _ in range(P)]
     pending = [list(range(T)) for _ in range(P)]
     chunks, n_done = [], 0
-    logs = np.zeros((0, sim.max_ties, 3), dtype=np.int64)
+    logs = np.zeros((0, max_ties, 3), dtype=np.int64)
     n_logs = np.zeros(0, dtype=np.int64)
     wave = 0
     while any(pending):
@@ -150,7 +153,7 @@ def memo_plan(sim, W: np.ndarray, T: int, E: int, seed: int, first_trial: int, f
         wave += 1
         rows = np.array([i for i, _ in picks], dtype=np.int64)
         ks = np.array([k for _, k in picks], dtype=np.int64)
-        jobs = sim.run_jobs(W, rows, rows + first_rule, ks + first_trial, E, seed)
+        jobs = run_jobs(W, rows, rows + first_rule, ks + first_trial, E, seed)
         chunks.append(jobs)
         logs, n_logs = np.concatenate([logs, jobs.logs]), np.concatenate([n_logs, jobs.n_logs])
         for j, (i, k) in enumerate(picks):

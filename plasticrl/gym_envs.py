@@ -35,6 +35,7 @@ except ImportError:  # the optional extra is not installed
 
 if TYPE_CHECKING:
     from .envs import Task
+from .errors import ConfigError
 
 # gymnasium id -> task config name (conf/task/<name>.yaml)
 ENV_IDS = {
@@ -71,9 +72,11 @@ def state_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
         col = {k: lv[:, i] for i, k in enumerate(acrobot.PARAM_NAMES)}
         high = np.array([np.pi, np.pi, np.abs(col["max_vel1"]).max(), np.abs(col["max_vel2"]).max()])
         low = -high
-    else:  # cart pole
+    elif task.family_id == core.CART_POLE:
         high = np.full(len(task.state_names), np.inf)
         low = -high
+    else:
+        raise ConfigError("task.family", f"no state bounds known for family {task.family!r}")
     return low, high
 
 

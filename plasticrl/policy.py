@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from .rng import randint
+from .simd.generic import ld, splat, st, tanh, where
 
 ARGMAX_NET, ARGMAX_ACTIVATION = 0, 1
 ARGMAX_NAMES = {"net": ARGMAX_NET, "activation": ARGMAX_ACTIVATION}
@@ -46,34 +47,40 @@ def synapse_order(obs_dim: int, n_out: int, major: str = "output", bias: str = "
 
 
 @njit(cache=True, error_model="numpy")
-def policy_forward(W, u, net, out):
-    """``net = W @ u``, ``out = tanh(net)``."""
-    n_out, n_in = W.shape
-    for j in range(n_out):
-        s = 0.0
+def policy_forward(W, u, net, out, z=0.0, mc=0):
+    """``net = W @ u`` (from 0.0, column by column), ``out = tanh(net)``; ``W`` flat, ``W[j * n_in + k]``.
+    Generic (:mod:`plasticrl.simd.generic`): float rows, or lane rows with ``z``/``mc``."""
+    n_in = u.shape[0]
+    for j in range(net.shape[0]):
+        s = splat(0.0, z)
         for k in range(n_in):
-            s += W[j, k] * u[k]
-        net[j] = s
-        out[j] = np.tanh(s)
+            s = s + ld(W, j * n_in + k, z) * ld(u, k, z)
+        st(net, j, s)
+        st(out, j, tanh(s, mc))
 
 
 @njit(cache=True, error_model="numpy")
-def best_count(v):
-    """The largest value of ``v`` and how many entries share it."""
-    best = v[0]
-    n_best = 1
+def best_first(v, z=0.0):
+    """The largest value of ``v``, how many entries share it (a float) and the first index holding it
+    (a float). Generic."""
+    best = ld(v, 0, z)
+    n_best = splat(1.0, z)
     for j in range(1, v.shape[0]):
-        if v[j] > best:
-            best = v[j]
-            n_best = 1
-        elif v[j] == best:
-            n_best += 1
-    return best, n_best
+        vj = ld(v, j, z)
+        gt = vj > best
+        eq = vj == best
+        best = where(gt, vj, best)
+        n_best = where(gt, 1.0, where(eq, n_best + 1.0, n_best))
+    first = splat(0.0, z)
+    for j in range(v.shape[0] - 1, -1, -1):
+        first = where(ld(v, j, z) == best, float(j), first)
+    return best, n_best, first
 
 
 @njit(cache=True, error_model="numpy")
 def nth_best(v, best, pick):
-    """Index of the ``pick``-th entry (from 0, in index order) of ``v`` equal to ``best``."""
+    """Index of the ``pick``-th entry (from 0, in index order) of ``v`` equal to ``best`` (one trial's
+    tie-break: the scalar kernel's, and each tied lane's)."""
     for j in range(v.shape[0]):
         if v[j] == best:
             if pick == 0:
@@ -86,8 +93,10 @@ def nth_best(v, best, pick):
 def argmax_tiebreak(v, rng):
     """Index of the largest value of ``v``; a tie among ``k`` values draws one uniformly from ``rng``
     (one draw, only when ``k > 1``)."""
-    best, n_best = best_count(v)
-    return nth_best(v, best, 0 if n_best == 1 else randint(rng, n_best))
+    best, n_best, first = best_first(v)
+    if n_best == 1.0:
+        return int(first)
+    return nth_best(v, best, randint(rng, int(n_best)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,22 +106,40 @@ def select_action(net, out, argmax_mode, rng):
 
 
 @njit(cache=True, error_model="numpy")
-def first_argmax(v):
-    """Index of the first largest value (no draw: the look-ahead activations of Eq. 1/2)."""
-    best = 0
+def first_argmax(v, z=0.0):
+    """Index (a float) of the first largest value, no draw: the look-ahead activations of Eq. 1/2. Generic."""
+    bv = ld(v, 0, z)
+    bi = splat(0.0, z)
     for j in range(1, v.shape[0]):
-        if v[j] > v[best]:
-            best = j
-    return best
+        vj = ld(v, j, z)
+        gt = vj > bv
+        bi = where(gt, float(j), bi)
+        bv = where(gt, vj, bv)
+    return bi
 
 
 @njit(cache=True, error_model="numpy")
-def output_activation(out, action, output_mode):
-    """Overwrite ``out`` (the tanh activations) with the output layer's activation after choosing ``action``."""
+def output_activation(out, action, output_mode, z=0.0):
+    """Overwrite ``out`` (the tanh activations) with the output layer's activation after choosing
+    ``action`` (an index, or a lane vector of them). Generic."""
     if output_mode == OUTPUT_TANH:
         return
     for j in range(out.shape[0]):
-        if j != action:
-            out[j] = 0.0
-        elif output_mode == OUTPUT_ONEHOT:
-            out[j] = 1.0
+        won = action == float(j)
+        if output_mode == OUTPUT_ONEHOT:
+            st(out, j, where(won, 1.0, 0.0))
+        else:
+            st(out, j, where(won, ld(out, j, z), 0.0))
+
+
+@njit(cache=True, error_model="numpy")
+def tie_pick(script, n_script, rng, log, q, t_trial, n_best):
+    """The choice at a trial's ``q``-th tie among ``n_best`` outputs: ``script[q]`` while the script
+    lasts, else a draw from the trial's stream; logged as ``log[q] = (t_trial, n_best, choice)`` while
+    the log has room. The scalar kernel and each tied lane of the lane kernel call this."""
+    pick = script[q] if q < n_script else randint(rng, n_best)
+    if q < log.shape[0]:
+        log[q, 0] = t_trial
+        log[q, 1] = n_best
+        log[q, 2] = pick
+    return pick

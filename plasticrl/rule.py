@@ -42,6 +42,7 @@ from numba import njit
 
 from .errors import require
 from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, first_argmax, output_activation, policy_forward
+from .simd.generic import fabs, ld, splat, st
 
 RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}
@@ -119,216 +120,277 @@ class RuleSettings:
         return rule_size(self.form, self.window)
 
 
+# Every function below is generic (plasticrl.simd.generic): ``z`` left out, the arguments are float rows
+# (the scalar kernel); with a LaneVec ``z`` they are lane rows ``[rows, L]`` (the lane kernel), the same
+# operations in the same order. The policy's weights ``W`` are flat (``W[j * n_in + k]``).
+
+
 @njit(cache=True, error_model="numpy")
 def squash(x):
     """The rule's output activation ``8x / (1 + |x|)``, in (-8, 8)."""
-    return 8.0 * x / (1.0 + abs(x))
+    return 8.0 * x / (1.0 + fabs(x))
 
 
 @njit(cache=True, error_model="numpy")
-def presynaptic(u, out, d, pre_mode, pre):
+def presynaptic(u, out, d, pre_mode, pre, z=0.0):
     """``pre`` of every input column: ``u`` itself, or with the recurrent inputs replaced by ``out``
     (``PRE_CURRENT``)."""
     for k in range(u.shape[0]):
-        pre[k] = u[k]
+        st(pre, k, ld(u, k, z))
     if pre_mode == PRE_CURRENT:
         for j in range(out.shape[0]):
-            pre[d + 1 + j] = out[j]
+            st(pre, d + 1 + j, ld(out, j, z))
 
 
 @njit(cache=True, error_model="numpy")
-def lookahead(W, un, d, argmax_mode, output_mode, pre_mode, net_n, out_n, pre_n):
+def lookahead(W, un, d, argmax_mode, output_mode, pre_mode, net_n, out_n, pre_n, z=0.0, mc=0):
     """Eq. 1/2's one-step simulation: the policy on the new input ``un`` through the *unmodified*
     weights; fills ``out_n`` (post_{t+1}) and ``pre_n`` (pre_{t+1})."""
-    policy_forward(W, un, net_n, out_n)
-    output_activation(out_n, first_argmax(net_n if argmax_mode == ARGMAX_NET else out_n), output_mode)
-    presynaptic(un, out_n, d, pre_mode, pre_n)
+    policy_forward(W, un, net_n, out_n, z, mc)
+    output_activation(out_n, first_argmax(net_n if argmax_mode == ARGMAX_NET else out_n, z), output_mode, z)
+    presynaptic(un, out_n, d, pre_mode, pre_n, z)
 
 
 @njit(cache=True, error_model="numpy")
-def push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, post, Wf, r):
-    """Eq. 1's moving windows: shift every synapse's history by one and put time ``t`` in front."""
+def push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, post, Wf, r, z=0.0):
+    """Eq. 1's moving windows: shift every synapse's history by one and put time ``t`` in front.
+    ``Hpre[s * m + l]`` (and ``Hpost``, ``Htheta``) is synapse ``s``'s value at ``t - l``."""
     m = Hr.shape[0]
     n_in = pre.shape[0]
     for s in range(rows.shape[0]):
+        base = s * m
         for l in range(m - 1, 0, -1):
-            Hpre[s, l] = Hpre[s, l - 1]
-            Hpost[s, l] = Hpost[s, l - 1]
-            Htheta[s, l] = Htheta[s, l - 1]
-        Hpre[s, 0] = pre[cols[s]]
-        Hpost[s, 0] = post[rows[s]]
-        Htheta[s, 0] = Wf[rows[s] * n_in + cols[s]]
+            st(Hpre, base + l, ld(Hpre, base + l - 1, z))
+            st(Hpost, base + l, ld(Hpost, base + l - 1, z))
+            st(Htheta, base + l, ld(Htheta, base + l - 1, z))
+        st(Hpre, base, ld(pre, cols[s], z))
+        st(Hpost, base, ld(post, rows[s], z))
+        st(Htheta, base, ld(Wf, rows[s] * n_in + cols[s], z))
     for l in range(m - 1, 0, -1):
-        Hr[l] = Hr[l - 1]
-    Hr[0] = r
+        st(Hr, l, ld(Hr, l - 1, z))
+    st(Hr, 0, r)
 
 
 @njit(cache=True, error_model="numpy")
-def sweep_eq3(Wf, rows, cols, pre, post, r, w, y, reset_each):
+def sweep_eq3(Wf, rows, cols, pre, post, r, w, y, reset_each, z=0.0):
     """Eq. 3 over all synapses in order; returns the rule's recurrent state after the sweep."""
-    w0, w1, w2, w3, w4, w5 = w[0], w[1], w[2], w[3], w[4], w[5]
-    c = w3 * r + w4
+    c = ld(w, 3, z) * r + ld(w, 4, z)
+    w0 = ld(w, 0, z)
+    w1 = ld(w, 1, z)
+    w2 = ld(w, 2, z)
+    w5 = ld(w, 5, z)
+    zero = splat(0.0, z)
     n_in = pre.shape[0]
     for s in range(rows.shape[0]):
         j = rows[s]
         k = cols[s]
         idx = j * n_in + k
         if reset_each:
-            y = 0.0
-        y = squash(w0 * pre[k] + w1 * post[j] + w2 * Wf[idx] + c + w5 * y)
-        Wf[idx] += y
+            y = zero
+        wv = ld(Wf, idx, z)
+        y = squash(w0 * ld(pre, k, z) + w1 * ld(post, j, z) + w2 * wv + c + w5 * y)
+        st(Wf, idx, wv + y)
     return y
 
 
 @njit(cache=True, error_model="numpy")
-def sweep_eq2(Wf, rows, cols, pre_n, post_n, pre, post, r, w, y, reset_each):
+def sweep_eq2(Wf, rows, cols, pre_n, post_n, pre, post, r, w, y, reset_each, z=0.0):
     """Eq. 2 over all synapses in order; returns the rule's recurrent state after the sweep."""
-    c = w[5] * r + w[6]
+    c = ld(w, 5, z) * r + ld(w, 6, z)
+    w0 = ld(w, 0, z)
+    w1 = ld(w, 1, z)
+    w2 = ld(w, 2, z)
+    w3 = ld(w, 3, z)
+    w4 = ld(w, 4, z)
+    w7 = ld(w, 7, z)
+    zero = splat(0.0, z)
     n_in = pre.shape[0]
     for s in range(rows.shape[0]):
         j = rows[s]
         k = cols[s]
         idx = j * n_in + k
         if reset_each:
-            y = 0.0
-        y = squash(w[0] * pre_n[k] + w[1] * post_n[j] + w[2] * pre[k] + w[3] * post[j] + w[4] * Wf[idx] + c + w[7] * y)
-        Wf[idx] += y
+            y = zero
+        wv = ld(Wf, idx, z)
+        y = squash(w0 * ld(pre_n, k, z) + w1 * ld(post_n, j, z) + w2 * ld(pre, k, z) + w3 * ld(post, j, z) + w4 * wv + c
+                   + w7 * y)
+        st(Wf, idx, wv + y)
     return y
 
 
 @njit(cache=True, error_model="numpy")
-def sweep_eq1(Wf, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, y, reset_each):
+def sweep_eq1(Wf, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, y, reset_each, z=0.0):
     """Eq. 1 with window ``m = Hr.shape[0]`` over all synapses; histories already hold time ``t``.
 
-    ``Hpre[s, l]``, ``Hpost[s, l]``, ``Htheta[s, l]`` hold synapse ``s``'s values at ``t - l``;
-    ``Hr[l]`` the reward ``r_{t+1-l}``. Returns the rule's recurrent state after the sweep.
+    ``Hpre[s * m + l]``, ``Hpost[s * m + l]``, ``Htheta[s * m + l]`` hold synapse ``s``'s values at
+    ``t - l``; ``Hr[l]`` the reward ``r_{t+1-l}``. Returns the rule's recurrent state after the sweep.
     """
     m = Hr.shape[0]
     n_in = pre_n.shape[0]
-    rterm = 0.0
+    rterm = splat(0.0, z)
     for l in range(m):
-        rterm += w[3 * m + 2 + l] * Hr[l]
-    c = rterm + w[4 * m + 2]
-    wy = w[4 * m + 3]
+        rterm = rterm + ld(w, 3 * m + 2 + l, z) * ld(Hr, l, z)
+    c = rterm + ld(w, 4 * m + 2, z)
+    wy = ld(w, 4 * m + 3, z)
+    wpn = ld(w, 0, z)
+    wqn = ld(w, m + 1, z)
+    zero = splat(0.0, z)
     for s in range(rows.shape[0]):
         j = rows[s]
         k = cols[s]
-        x = w[0] * pre_n[k] + w[m + 1] * post_n[j] + c + wy * (0.0 if reset_each else y)
+        idx = j * n_in + k
+        x = wpn * ld(pre_n, k, z) + wqn * ld(post_n, j, z) + c + wy * (zero if reset_each else y)
+        base = s * m
         for l in range(m):
-            x += w[1 + l] * Hpre[s, l] + w[m + 2 + l] * Hpost[s, l] + w[2 * m + 2 + l] * Htheta[s, l]
+            x = x + (ld(w, 1 + l, z) * ld(Hpre, base + l, z) + ld(w, m + 2 + l, z) * ld(Hpost, base + l, z)
+                     + ld(w, 2 * m + 2 + l, z) * ld(Htheta, base + l, z))
         y = squash(x)
-        Wf[j * n_in + k] += y
+        st(Wf, idx, ld(Wf, idx, z) + y)
     return y
 
 
 @njit(cache=True, error_model="numpy")
-def sync_eq3(W, Y, pre, post, r, w, recur):
+def sync_eq3(W, Y, pre, post, r, w, recur, z=0.0):
     """Eq. 3, synchronous: every synapse ``W[j, k]`` at once from the same pre-update values.
 
     ``y[j, k] = squash(w0 pre[k] + w1 post[j] + w2 W[j, k] + w3 r + w4 + w5 Y[j, k])``, then
     ``W[j, k] += y`` and ``Y[j, k] = y`` (its own output, read at the next step). ``recur=False``: no
     recurrent connection (``Y`` is neither read nor written; the term is ``w5 * 0``, as the async sweep's
     with a reset before every synapse). In place is exact: each synapse reads only its own ``theta``.
-    A dense loop in memory order, no gather, no loop-carried dependence: LLVM vectorises the inner loop.
+    ``W``, ``Y`` flat (``[j * n_in + k]``). A dense loop in memory order, no gather, no loop-carried
+    dependence: on floats LLVM vectorises the inner loop; on lanes it is vector over trials.
     """
-    n_out, n_in = W.shape
-    w0, w1, w2, w3, w4, w5 = w[0], w[1], w[2], w[3], w[4], w[5]
-    c = w3 * r + w4
-    if recur:
-        for j in range(n_out):
-            p = w1 * post[j]
-            for k in range(n_in):
-                y = squash(w0 * pre[k] + p + w2 * W[j, k] + c + w5 * Y[j, k])
-                Y[j, k] = y
-                W[j, k] += y
-    else:
-        z = w5 * 0.0
-        for j in range(n_out):
-            p = w1 * post[j]
-            for k in range(n_in):
-                W[j, k] += squash(w0 * pre[k] + p + w2 * W[j, k] + c + z)
+    n_in = pre.shape[0]
+    w0 = ld(w, 0, z)
+    w1 = ld(w, 1, z)
+    w2 = ld(w, 2, z)
+    w5 = ld(w, 5, z)
+    c = ld(w, 3, z) * r + ld(w, 4, z)
+    zt = w5 * 0.0
+    for j in range(post.shape[0]):
+        p = w1 * ld(post, j, z)
+        for k in range(n_in):
+            idx = j * n_in + k
+            wv = ld(W, idx, z)
+            if recur:
+                y = squash(w0 * ld(pre, k, z) + p + w2 * wv + c + w5 * ld(Y, idx, z))
+                st(Y, idx, y)
+            else:
+                y = squash(w0 * ld(pre, k, z) + p + w2 * wv + c + zt)
+            st(W, idx, wv + y)
 
 
 @njit(cache=True, error_model="numpy")
-def sync_eq2(W, Y, pre_n, post_n, pre, post, r, w, recur):
+def sync_eq2(W, Y, pre_n, post_n, pre, post, r, w, recur, z=0.0):
     """Eq. 2, synchronous (see :func:`sync_eq3`); the inputs in Eq. 2's weight order."""
-    n_out, n_in = W.shape
-    w0, w1, w2, w3, w4, w7 = w[0], w[1], w[2], w[3], w[4], w[7]
-    c = w[5] * r + w[6]
-    if recur:
-        for j in range(n_out):
-            pn = w1 * post_n[j]
-            p = w3 * post[j]
-            for k in range(n_in):
-                y = squash(w0 * pre_n[k] + pn + w2 * pre[k] + p + w4 * W[j, k] + c + w7 * Y[j, k])
-                Y[j, k] = y
-                W[j, k] += y
-    else:
-        z = w7 * 0.0
-        for j in range(n_out):
-            pn = w1 * post_n[j]
-            p = w3 * post[j]
-            for k in range(n_in):
-                W[j, k] += squash(w0 * pre_n[k] + pn + w2 * pre[k] + p + w4 * W[j, k] + c + z)
+    n_in = pre.shape[0]
+    w0 = ld(w, 0, z)
+    w1 = ld(w, 1, z)
+    w2 = ld(w, 2, z)
+    w3 = ld(w, 3, z)
+    w4 = ld(w, 4, z)
+    w7 = ld(w, 7, z)
+    c = ld(w, 5, z) * r + ld(w, 6, z)
+    zt = w7 * 0.0
+    for j in range(post.shape[0]):
+        pn = w1 * ld(post_n, j, z)
+        p = w3 * ld(post, j, z)
+        for k in range(n_in):
+            idx = j * n_in + k
+            wv = ld(W, idx, z)
+            if recur:
+                y = squash(w0 * ld(pre_n, k, z) + pn + w2 * ld(pre, k, z) + p + w4 * wv + c + w7 * ld(Y, idx, z))
+                st(Y, idx, y)
+            else:
+                y = squash(w0 * ld(pre_n, k, z) + pn + w2 * ld(pre, k, z) + p + w4 * wv + c + zt)
+            st(W, idx, wv + y)
 
 
 @njit(cache=True, error_model="numpy")
-def sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, r):
-    """Eq. 1's moving windows for the synchronous sweep, lag-major: ``Gpre[l, k]``, ``Gpost[l, j]``,
-    ``Gtheta[l, j, k]`` and ``Hr[l]`` hold time ``t - l`` (``Hr``: ``r_{t+1-l}``); shifts by one and puts
-    time ``t`` (``theta_t`` = ``W`` before this step's update) in front."""
+def sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, r, z=0.0):
+    """Eq. 1's moving windows for the synchronous sweep, lag-major: ``Gpre[l * n_in + k]``,
+    ``Gpost[l * n_out + j]``, ``Gtheta[l * n_syn + j * n_in + k]`` and ``Hr[l]`` hold time ``t - l``
+    (``Hr``: ``r_{t+1-l}``); shifts by one and puts time ``t`` (``theta_t`` = ``W`` before this step's
+    update) in front."""
     m = Hr.shape[0]
-    n_out, n_in = W.shape
+    n_in = pre.shape[0]
+    n_out = post.shape[0]
+    n_syn = n_out * n_in
     for l in range(m - 1, 0, -1):
         for k in range(n_in):
-            Gpre[l, k] = Gpre[l - 1, k]
+            st(Gpre, l * n_in + k, ld(Gpre, (l - 1) * n_in + k, z))
         for j in range(n_out):
-            Gpost[l, j] = Gpost[l - 1, j]
-            for k in range(n_in):
-                Gtheta[l, j, k] = Gtheta[l - 1, j, k]
-        Hr[l] = Hr[l - 1]
+            st(Gpost, l * n_out + j, ld(Gpost, (l - 1) * n_out + j, z))
+        for s in range(n_syn):
+            st(Gtheta, l * n_syn + s, ld(Gtheta, (l - 1) * n_syn + s, z))
+        st(Hr, l, ld(Hr, l - 1, z))
     for k in range(n_in):
-        Gpre[0, k] = pre[k]
+        st(Gpre, k, ld(pre, k, z))
     for j in range(n_out):
-        Gpost[0, j] = post[j]
-        for k in range(n_in):
-            Gtheta[0, j, k] = W[j, k]
-    Hr[0] = r
+        st(Gpost, j, ld(post, j, z))
+    for s in range(n_syn):
+        st(Gtheta, s, ld(W, s, z))
+    st(Hr, 0, r)
 
 
 @njit(cache=True, error_model="numpy")
-def sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur):
+def sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur, z=0.0):
     """Eq. 1 with window ``m = Hr.shape[0]``, synchronous (see :func:`sync_eq3`); histories
     (:func:`sync_push_history`) already hold time ``t``. ``X[n_in]`` is scratch: one row of net inputs,
     built lag by lag so that every inner loop runs over ``k`` (contiguous)."""
     m = Hr.shape[0]
-    n_out, n_in = W.shape
-    rterm = 0.0
+    n_in = pre_n.shape[0]
+    n_out = post_n.shape[0]
+    n_syn = n_out * n_in
+    rterm = splat(0.0, z)
     for l in range(m):
-        rterm += w[3 * m + 2 + l] * Hr[l]
-    c = rterm + w[4 * m + 2]
-    wy = w[4 * m + 3]
-    w0, wpn = w[0], w[m + 1]
-    z = wy * 0.0
+        rterm = rterm + ld(w, 3 * m + 2 + l, z) * ld(Hr, l, z)
+    c = rterm + ld(w, 4 * m + 2, z)
+    wy = ld(w, 4 * m + 3, z)
+    w0 = ld(w, 0, z)
+    wpn = ld(w, m + 1, z)
+    zt = wy * 0.0
     for j in range(n_out):
-        pn = wpn * post_n[j]
-        if recur:
-            for k in range(n_in):
-                X[k] = w0 * pre_n[k] + pn + c + wy * Y[j, k]
-        else:
-            for k in range(n_in):
-                X[k] = w0 * pre_n[k] + pn + c + z
+        pn = wpn * ld(post_n, j, z)
+        for k in range(n_in):
+            if recur:
+                st(X, k, w0 * ld(pre_n, k, z) + pn + c + wy * ld(Y, j * n_in + k, z))
+            else:
+                st(X, k, w0 * ld(pre_n, k, z) + pn + c + zt)
         for l in range(m):
-            a = w[1 + l]
-            b = w[m + 2 + l] * Gpost[l, j]
-            g = w[2 * m + 2 + l]
+            a = ld(w, 1 + l, z)
+            b = ld(w, m + 2 + l, z) * ld(Gpost, l * n_out + j, z)
+            g = ld(w, 2 * m + 2 + l, z)
             for k in range(n_in):
-                X[k] += a * Gpre[l, k] + b + g * Gtheta[l, j, k]
-        if recur:
-            for k in range(n_in):
-                y = squash(X[k])
-                Y[j, k] = y
-                W[j, k] += y
+                st(X, k, ld(X, k, z) + (a * ld(Gpre, l * n_in + k, z) + b + g * ld(Gtheta, l * n_syn + j * n_in + k, z)))
+        for k in range(n_in):
+            idx = j * n_in + k
+            y = squash(ld(X, k, z))
+            if recur:
+                st(Y, idx, y)
+            st(W, idx, ld(W, idx, z) + y)
+
+
+@njit(cache=True, error_model="numpy")
+def rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
+                Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, z=0.0, mc=0):
+    """One step of the rule on every synapse, after the action: Eq. 1/2's look-ahead, then the ordered
+    sweep (``SYNC`` false; returns the rule's state ``y`` after it) or the synchronous one (``Y``). The
+    scalar kernel and the lane kernel both call this; ``pre`` (:func:`presynaptic`) is already filled."""
+    if FORM != 3:
+        lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n, z, mc)
+    if SYNC:
+        if FORM == 3:
+            sync_eq3(W, Y, pre, out, r, w, RECUR, z)
+        elif FORM == 2:
+            sync_eq2(W, Y, pre_n, out_n, pre, out, r, w, RECUR, z)
         else:
-            for k in range(n_in):
-                W[j, k] += squash(X[k])
+            sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, out, W, r, z)
+            sync_eq1(W, Y, X, pre_n, out_n, Gpre, Gpost, Gtheta, Hr, w, RECUR, z)
+        return y
+    if FORM == 3:
+        return sweep_eq3(W, rows, cols, pre, out, r, w, y, EACH, z)
+    if FORM == 2:
+        return sweep_eq2(W, rows, cols, pre_n, out_n, pre, out, r, w, y, EACH, z)
+    push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, out, W, r, z)
+    return sweep_eq1(W, rows, cols, pre_n, out_n, Hpre, Hpost, Htheta, Hr, w, y, EACH, z)

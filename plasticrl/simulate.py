@@ -27,8 +27,9 @@ from .branches import distinct_branches, memo_plan
 from .envs import Task
 from .envs.core import MAX_STATE, env_reset, env_step, observe
 from .errors import require
-from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_count, nth_best, output_activation, policy_forward, synapse_order
-from .rng import randint, stream_seed
+from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_best, output_activation, policy_forward, synapse_order,
+                     tie_pick)
+from .rng import stream_seed
 from .rule import (
     PRE_NAMES,
     RESET_EPISODE,
@@ -38,23 +39,17 @@ from .rule import (
     UPDATE_ASYNC,
     UPDATE_NAMES,
     RuleSettings,
-    lookahead,
     presynaptic,
-    push_history,
-    sweep_eq1,
-    sweep_eq2,
-    sweep_eq3,
-    sync_eq1,
-    sync_eq2,
-    sync_eq3,
-    sync_push_history,
+    rule_update,
 )
 
 __all__ = ["Jobs", "KernelSpec", "RuleParams", "Rollout", "RuleSettings", "Simulator", "population_kernel"]
 
 
-#: evaluation.kernel: the trial kernels (lanes and scalar give byte-identical numbers)
-KERNELS = ("lanes", "scalar", "lanes_fast")
+#: evaluation.kernel: the trial kernels (lanes and scalar give byte-identical numbers); the default is
+#: also conf/config.yaml's (tests/test_lanes.py checks they agree)
+DEFAULT_KERNEL = "lanes"
+KERNELS = (DEFAULT_KERNEL, "scalar", "lanes_fast")
 
 
 class RuleParams(NamedTuple):
@@ -109,8 +104,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
     d = obs_idx.shape[0]
     n_in = d + 1 + n_out
     n_syn = rows.shape[0]
-    W = np.full((n_out, n_in), rule.init_weight)
-    Wf = W.reshape(n_out * n_in)
+    W = np.full(n_out * n_in, rule.init_weight)  # flat: W[j * n_in + k]
     state = np.zeros(MAX_STATE)
     u = np.zeros(n_in)  # [obs_t, 1, o_{t-1}]
     un = np.zeros(n_in)  # [obs_{t+1}, 1, o_t]
@@ -122,17 +116,18 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
     out_n = np.zeros(n_out)
     o_prev = np.zeros(n_out)
     m = rule.window if FORM == 1 else 1
-    Hpre = np.zeros((n_syn, m))
-    Hpost = np.zeros((n_syn, m))
-    Htheta = np.zeros((n_syn, m))
-    Hr = np.zeros(m)
     SYNC = UPDATE != UPDATE_ASYNC
     RECUR = RESET != RESET_SYNAPSE and RESET != RESET_STEP  # sync: is the z^-n state read
-    Y = np.zeros((n_out, n_in) if SYNC else (0, 0))  # sync: each synapse's own rule state
+    nh = n_syn * m if FORM == 1 and not SYNC else 0
+    Hpre = np.zeros(nh)  # Eq. 1 histories, synapse-major (plasticrl.rule.push_history)
+    Hpost = np.zeros(nh)
+    Htheta = np.zeros(nh)
+    Hr = np.zeros(m)
+    Y = np.zeros(n_out * n_in if SYNC else 0)  # sync: each synapse's own rule state
     ms = m if SYNC and FORM == 1 else 0
-    Gpre = np.zeros((ms, n_in))  # sync Eq. 1 histories, lag-major (plasticrl.rule.sync_push_history)
-    Gpost = np.zeros((ms, n_out))
-    Gtheta = np.zeros((ms, n_out, n_in))
+    Gpre = np.zeros(ms * n_in)  # sync Eq. 1 histories, lag-major (plasticrl.rule.sync_push_history)
+    Gpost = np.zeros(ms * n_out)
+    Gtheta = np.zeros(ms * n_out * n_in)
     X = np.zeros(n_in if SYNC and FORM == 1 else 0)
     rng = np.empty(1, dtype=np.uint64)
     rng[0] = seed
@@ -150,14 +145,11 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             o_prev[:] = 0.0
         if RESET == RESET_EPISODE:
             y = 0.0
-            if SYNC:
-                Y[:] = 0.0
-        if FORM == 1 and SYNC:
+            Y[:] = 0.0
+        if FORM == 1:
             Gpre[:] = 0.0
             Gpost[:] = 0.0
             Gtheta[:] = 0.0
-            Hr[:] = 0.0
-        elif FORM == 1:
             Hpre[:] = 0.0
             Hpost[:] = 0.0
             Htheta[:] = 0.0
@@ -171,17 +163,12 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
         while True:
             policy_forward(W, u, net, out)
             v = net if ARGMAX == ARGMAX_NET else out
-            best, n_best = best_count(v)
-            if n_best == 1:
-                a = nth_best(v, best, 0)
+            best, n_best, first = best_first(v)
+            if n_best == 1.0:
+                a = int(first)
             else:
-                pick = script[n_tie] if n_tie < n_script else randint(rng, n_best)
-                if n_tie < max_log:
-                    log[n_tie, 0] = t_trial
-                    log[n_tie, 1] = n_best
-                    log[n_tie, 2] = pick
+                a = nth_best(v, best, tie_pick(script, n_script, rng, log, n_tie, t_trial, int(n_best)))
                 n_tie += 1
-                a = nth_best(v, best, pick)
             output_activation(out, a, OUTPUT)
             r, done = env_step(FAMILY, state, a, params)
             total += r
@@ -195,25 +182,8 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             presynaptic(u, out, d, PRE, pre)
             if RESET == RESET_STEP:
                 y = 0.0
-            if SYNC:
-                if FORM == 3:
-                    sync_eq3(W, Y, pre, out, rs, w, RECUR)
-                else:
-                    lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n)
-                    if FORM == 2:
-                        sync_eq2(W, Y, pre_n, out_n, pre, out, rs, w, RECUR)
-                    else:
-                        sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, out, W, rs)
-                        sync_eq1(W, Y, X, pre_n, out_n, Gpre, Gpost, Gtheta, Hr, w, RECUR)
-            elif FORM == 3:
-                y = sweep_eq3(Wf, rows, cols, pre, out, rs, w, y, RESET == RESET_SYNAPSE)
-            else:
-                lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n)
-                if FORM == 2:
-                    y = sweep_eq2(Wf, rows, cols, pre_n, out_n, pre, out, rs, w, y, RESET == RESET_SYNAPSE)
-                else:
-                    push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, out, Wf, rs)
-                    y = sweep_eq1(Wf, rows, cols, pre_n, out_n, Hpre, Hpost, Htheta, Hr, w, y, RESET == RESET_SYNAPSE)
+            y = rule_update(FORM, SYNC, RECUR, RESET == RESET_SYNAPSE, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre,
+                            out, pre_n, net_n, out_n, Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, rs, w, y)
             if done or t >= max_steps:
                 break
             for k in range(n_in):
@@ -223,7 +193,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
         returns[ep] = total
         steps[ep] = t
     for s in range(n_out * n_in):
-        final[s] = Wf[s]
+        final[s] = W[s]
     n_log[0] = n_tie if n_tie <= max_log else -1
 
 
@@ -279,13 +249,13 @@ class Simulator:
     copied instead of simulated (:mod:`plasticrl.branches`); the numbers are the same either way.
     ``max_ties``: the ties a trial's log keeps (a trial with more is always simulated).
     ``kernel`` (``evaluation.kernel``): ``lanes`` (default: trials side by side in SIMD lanes,
-    :mod:`plasticrl.lanes`, byte-identical to ``scalar``), ``scalar`` (one trial per thread at a time), or
-    ``lanes_fast`` (vectorised tanh/cos/sin approximations: deterministic, not identical). A synchronous
-    rule always runs on the scalar kernel, which vectorises it across synapses instead.
+    :mod:`plasticrl.lanes`, byte-identical to ``scalar``; a wave of fewer jobs than lanes runs on the scalar
+    kernel), ``scalar`` (one trial per thread at a time), or ``lanes_fast`` (vectorised tanh/cos/sin
+    approximations: deterministic, not identical). Both rule updates (ordered and synchronous) run on every kernel.
     """
 
     def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64,
-                 kernel: str = "lanes"):
+                 kernel: str = DEFAULT_KERNEL):
         require(kernel in KERNELS, "evaluation.kernel", f"must be one of {list(KERNELS)}, got {kernel!r}")
         self.task = task
         self.rule = rule
@@ -320,18 +290,20 @@ class Simulator:
         out = Jobs(np.zeros((J, n_episodes)), np.zeros((J, n_episodes), dtype=np.int64), np.zeros((J, self.n_synapses)),
                    np.zeros((J, self.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
         if J:
-            self._kernel()(
+            self._kernel(J)(
                 self.task_params, self.rule_params, W, as_i64(job_row), as_i64(job_rule), as_i64(job_trial), int(n_episodes),
                 np.uint64(int(seed) % 2**64), as_i64(scripts), as_i64(n_scripts), *out,
             )
         return out
 
-    def _kernel(self):
-        if self.kernel == "scalar" or self.spec.update != UPDATE_ASYNC:
-            return population_kernel(self.spec)
-        from .lanes import lanes_kernel
+    def _kernel(self, n_jobs: int):
+        """The kernel for a wave of ``n_jobs``: ``lanes`` runs a wave with fewer jobs than lanes on the scalar
+        kernel (byte-identical, and faster than lanes left masked); ``lanes_fast`` always runs on lanes."""
+        from .lanes import LANES, lanes_kernel
 
-        return lanes_kernel(self.spec, fast=self.kernel == "lanes_fast")
+        if self.kernel == "scalar" or (self.kernel == "lanes" and n_jobs < LANES):
+            return population_kernel(self.spec)
+        return lanes_kernel(self.spec, LANES, fast=self.kernel == "lanes_fast")
 
     def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
             first_rule: int = 0, memo: bool | None = None) -> Rollout:
@@ -346,7 +318,7 @@ class Simulator:
         P, T = W.shape[0], int(n_trials)
         use_memo = self.memo if memo is None else bool(memo)
         if use_memo:
-            plan = memo_plan(self, W, T, int(n_episodes), seed, int(first_trial), int(first_rule))
+            plan = memo_plan(self.run_jobs, self.max_ties, W, T, int(n_episodes), seed, int(first_trial), int(first_rule))
         else:
             rows = np.repeat(np.arange(P), T)
             jobs = self.run_jobs(W, rows, rows + int(first_rule), np.tile(np.arange(T), P) + int(first_trial), int(n_episodes), seed)

@@ -122,3 +122,23 @@ def test_expected_returns_past_the_cap_say_so_and_stay_close():
     assert ex.capped[0] and ex.branches[0] == 8
     sampled = sim.run(W, 200, 30, seed=11).returns[0, :, -3:].mean()
     assert abs(ex.returns[0, -3:].mean() - sampled) < 0.1 * abs(sampled)
+
+
+def test_memo_plan_takes_the_job_runner_it_is_given():
+    """memo_plan calls the runner it is handed (no climb back up into Simulator), once per wave, and its plan
+    gives the numbers of simulating every trial."""
+    from plasticrl.branches import memo_plan
+
+    task = make_task("mountain_car", "partial", "task.max_steps=300")
+    sim = Simulator(task, RuleSettings(), memo=False)
+    W = _rules(RuleSettings(), "mountain_car")
+    waves = []
+
+    def runner(*args, **kw):
+        waves.append(len(args[1]))
+        return sim.run_jobs(*args, **kw)
+
+    jobs, source, branches, simulated = memo_plan(runner, sim.max_ties, W, 8, 4, 5, 0, 0)
+    assert len(waves) >= 1 and sum(waves) == simulated == len(jobs.returns) < W.shape[0] * 8
+    every = sim.run(W, 8, 4, seed=5)
+    assert jobs.returns[source.reshape(-1)].reshape(every.returns.shape).tobytes() == every.returns.tobytes()

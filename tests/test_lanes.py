@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import plasticrl
-from plasticrl.lanes import _libm, approximation_errors, fast_cos, fast_sin, fast_tanh, lanes_kernel
+from plasticrl.lanes import lanes_kernel
+from plasticrl.simd import approximation_errors, fast_cos, fast_sin, fast_tanh, libm as _libm
 from plasticrl.simulate import KernelSpec, RuleSettings, Simulator, population_kernel
 
 MAX_TIES = 6  # small, so that some trials outgrow their log (n_logs = -1)
@@ -35,6 +36,13 @@ SPECS = {
                                    output="onehot", bias_position="first"),
                       [("cart_pole", "partial", {"max_steps": 400}),
                        ("cart_pole", "full", {"max_steps": 400, "physics__integrator": 1, "physics__substeps": 3})]),
+    # synchronous rules (rule.update=sync) on lanes too: every form, recurrent (episode/trial) or not (synapse)
+    "acrobot_sync1": (RuleSettings(form=1, window=2, update="sync", state_reset="episode", output="onehot"),
+                      [("acrobot", "partial", {"max_steps": 300}), ("ns_mountain_car", "full", {"schedule__block": 1})]),
+    "mc_sync3": (RuleSettings(update="sync", state_reset="trial", output="winner", recurrent_pre="current"),
+                 [("mountain_car", "partial", {}), ("cart_pole", "partial", {"max_steps": 300})]),
+    "mc_sync2": (RuleSettings(form=2, update="sync", state_reset="synapse", output="onehot", argmax="activation"),
+                 [("mountain_car_vp", "partial", {})]),
 }
 CASES = [(spec, i) for spec, (_, tasks) in SPECS.items() for i in range(len(tasks))]
 
@@ -143,10 +151,10 @@ def test_lanes_kernel_refuses_what_it_does_not_run():
     spec = KernelSpec.of(plasticrl.make_task("mountain_car"), RuleSettings())
     with pytest.raises(ValueError):
         lanes_kernel(spec, 0)
-    fields = KernelSpec._fields
-    if "update" in fields:  # a synchronous rule vectorises across synapses, not trials (docs/lanes.md)
-        with pytest.raises(ValueError, match="synchronous"):
-            lanes_kernel(spec._replace(update=1))
+    with pytest.raises(ValueError, match="rule forms"):
+        lanes_kernel(spec._replace(form=4))
+    with pytest.raises(ValueError, match="unknown task family"):
+        lanes_kernel(spec._replace(family=7))
 
 
 @pytest.mark.parametrize("spec, i", [("mc_eq3", 0), ("mc_eq3", 2), ("acrobot_eq2", 1), ("acrobot_eq2", 2),
@@ -202,7 +210,9 @@ def test_the_default_kernel_is_lanes_and_every_choice_gives_the_scalar_numbers_o
 
     cfg = compose(["task=acrobot"])
     task = plasticrl.make_task("acrobot", max_steps=200)
-    assert cfg.evaluation.kernel == "lanes" and make_simulator(cfg, task).kernel == "lanes"
+    from plasticrl.simulate import DEFAULT_KERNEL
+
+    assert cfg.evaluation.kernel == DEFAULT_KERNEL == "lanes" and make_simulator(cfg, task).kernel == "lanes"
     W = np.random.default_rng(5).uniform(-1, 1, (3, 6))
     a = Simulator(task, kernel="lanes").run(W, 4, 3, seed=9)
     b = Simulator(task, kernel="scalar").run(W, 4, 3, seed=9)
@@ -210,3 +220,17 @@ def test_the_default_kernel_is_lanes_and_every_choice_gives_the_scalar_numbers_o
         assert x.tobytes() == y.tobytes()
     with pytest.raises(ConfigError, match=r"^evaluation\.kernel: must be one of"):
         Simulator(task, kernel="simd")
+
+
+def test_a_wave_of_fewer_jobs_than_lanes_runs_on_the_scalar_kernel():
+    """evaluation.kernel=lanes: the kernel is chosen per wave; fewer jobs than lanes take the scalar kernel
+    (the same bytes, no masked lanes), lanes_fast never does (its numbers are its own)."""
+    from plasticrl.lanes import LANES
+
+    sim = _sim("mc_eq3", 0)
+    assert sim.kernel == "lanes"
+    assert sim._kernel(LANES - 1) is population_kernel(sim.spec)
+    k = sim._kernel(LANES)
+    assert k.numba is lanes_kernel(sim.spec, LANES).numba and k.lanes == LANES and not k.fast
+    f = Simulator(sim.task, sim.rule, kernel="lanes_fast")._kernel(1)
+    assert f.numba is lanes_kernel(sim.spec, LANES, fast=True).numba and f.fast

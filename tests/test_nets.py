@@ -27,7 +27,7 @@ def test_policy_forward_matches_numpy():
         W = rng.normal(size=(3, 6))
         u = rng.normal(size=6)
         net, out = np.zeros(3), np.zeros(3)
-        policy_forward(W, u, net, out)
+        policy_forward(W.reshape(-1), u, net, out)  # flat: W[j * n_in + k]
         np.testing.assert_allclose(net, W @ u, rtol=1e-12)
         np.testing.assert_allclose(out, np.tanh(W @ u), rtol=1e-12)
 
@@ -96,7 +96,8 @@ def test_sweep_eq2_matches_reference_and_eq1_window1_is_eq2():
     Htheta = W.reshape(-1)[order].reshape(n_syn, 1).copy()
     w1 = w[[0, 2, 1, 3, 4, 5, 6, 7]]
     W1 = W.copy().reshape(-1)
-    sweep_eq1(W1, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, np.array([r]), w1, 0.0, False)
+    sweep_eq1(W1, rows, cols, pre_n, post_n, Hpre.reshape(-1), Hpost.reshape(-1), Htheta.reshape(-1), np.array([r]), w1, 0.0,
+              False)
     np.testing.assert_allclose(W1, W2, rtol=1e-12)
 
 
@@ -118,7 +119,7 @@ def test_sweep_eq1_window3_matches_reference():
 
     ref, y_ref = _py_sweep(W, order, inputs, w, 0.3)
     Wk = W.copy().reshape(-1)
-    y = sweep_eq1(Wk, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, 0.3, False)
+    y = sweep_eq1(Wk, rows, cols, pre_n, post_n, Hpre.reshape(-1), Hpost.reshape(-1), Htheta.reshape(-1), Hr, w, 0.3, False)
     np.testing.assert_allclose(Wk.reshape(n, n_in), ref, rtol=1e-12)
     assert y == pytest.approx(y_ref)
 

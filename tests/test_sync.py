@@ -72,21 +72,21 @@ def test_sync_sweeps_follow_the_definition(recur):
         w = rng.normal(size=6)
         ref_W, ref_Y = _snapshot_update(W, Y, lambda j, k, th: [pre[k], post[j], th[j, k], r], w, recur)
         Wk, Yk = W.copy(), Y.copy()
-        sync_eq3(Wk, Yk, pre, post, r, w, recur)
+        sync_eq3(Wk.reshape(-1), Yk.reshape(-1), pre, post, r, w, recur)  # flat views
         np.testing.assert_allclose(Wk, ref_W, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(Yk, ref_Y, rtol=1e-12, atol=1e-12)
         # Eq. 2
         w = rng.normal(size=8)
         ref_W, ref_Y = _snapshot_update(W, Y, lambda j, k, th: [pre_n[k], post_n[j], pre[k], post[j], th[j, k], r], w, recur)
         Wk, Yk = W.copy(), Y.copy()
-        sync_eq2(Wk, Yk, pre_n, post_n, pre, post, r, w, recur)
+        sync_eq2(Wk.reshape(-1), Yk.reshape(-1), pre_n, post_n, pre, post, r, w, recur)
         np.testing.assert_allclose(Wk, ref_W, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(Yk, ref_Y, rtol=1e-12, atol=1e-12)
         # Eq. 1, window m: histories of two earlier steps, then push time t
         w = rng.normal(size=4 * m + 4)
         Gpre, Gpost, Gtheta, Hr = rng.normal(size=(m, n_in)), rng.normal(size=(m, n)), rng.normal(size=(m, n, n_in)), rng.normal(size=m)
         old = Gpre.copy(), Gpost.copy(), Gtheta.copy(), Hr.copy()
-        sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, r)
+        sync_push_history(Gpre.reshape(-1), Gpost.reshape(-1), Gtheta.reshape(-1), Hr, pre, post, W.reshape(-1), r)
         np.testing.assert_array_equal(Gtheta[0], W)
         np.testing.assert_array_equal(Gtheta[1:], old[2][:-1])
         np.testing.assert_array_equal(Hr, np.r_[r, old[3][:-1]])
@@ -96,7 +96,8 @@ def test_sync_sweeps_follow_the_definition(recur):
 
         ref_W, ref_Y = _snapshot_update(W, Y, inputs1, w, recur)
         Wk, Yk = W.copy(), Y.copy()
-        sync_eq1(Wk, Yk, np.zeros(n_in), pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur)
+        sync_eq1(Wk.reshape(-1), Yk.reshape(-1), np.zeros(n_in), pre_n, post_n, Gpre.reshape(-1), Gpost.reshape(-1),
+                 Gtheta.reshape(-1), Hr, w, recur)
         np.testing.assert_allclose(Wk, ref_W, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(Yk, ref_Y, rtol=1e-12, atol=1e-12)
     assert squash(1.0) == 4.0

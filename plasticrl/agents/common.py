@@ -17,7 +17,7 @@ from ..io import online_frame, write_parquet
 from ..paper import TABLE2
 from ..progress import Progress
 from ..rule import RuleSettings
-from ..simulate import Simulator
+from ..simulate import DEFAULT_KERNEL, Simulator
 from ..stats import per_trial_means
 
 
@@ -116,7 +116,7 @@ def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None
     memo = OmegaConf.select(cfg, "evaluation.memo", default=True)
     if not isinstance(memo, bool):
         raise ConfigError("evaluation.memo", f"must be true or false, got {memo!r}")
-    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default="lanes")))
+    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)))
 
 
 def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,

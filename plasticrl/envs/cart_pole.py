@@ -15,8 +15,9 @@ the failing one included, pays +1 (gymnasium's convention), so the return is the
 success is the trial loop's cap of 100,000 steps.
 """
 
-import numpy as np
 from numba import njit
+
+from ..simd.generic import anyof, floor, ld, niter, sincos, st, where
 
 STATE_NAMES = ("x", "x_dot", "theta", "theta_dot")
 PARAM_NAMES = (
@@ -47,56 +48,57 @@ def reset(state, params):
 
 
 @njit(cache=True, error_model="numpy")
-def _accel(theta, theta_dot, force, params):
-    total = params[MCART] + params[MPOLE]
-    pml = params[MPOLE] * params[HALF_LEN]
-    c = np.cos(theta)
-    s = np.sin(theta)
+def _accel(theta, theta_dot, force, params, z=0.0, mc=0):
+    """``(x'', theta'')`` of Barto et al. 1983: generic over a float or lane vectors."""
+    mp = ld(params, MPOLE, z)
+    hl = ld(params, HALF_LEN, z)
+    total = ld(params, MCART, z) + mp
+    pml = mp * hl
+    s, c = sincos(theta, mc)
     temp = (force + pml * theta_dot * theta_dot * s) / total
-    thetaacc = (params[GRAV] * s - c * temp) / (params[HALF_LEN] * (4.0 / 3.0 - params[MPOLE] * c * c / total))
+    thetaacc = (ld(params, GRAV, z) * s - c * temp) / (hl * (4.0 / 3.0 - mp * c * c / total))
     xacc = temp - pml * thetaacc * c / total
     return xacc, thetaacc
 
 
 @njit(cache=True, error_model="numpy")
-def step(state, action, params):
-    """Advance one decision; returns ``(reward, terminal)``."""
-    f = params[FORCE] * (2.0 * action / (params[N_ACT] - 1.0) - 1.0)
-    x = state[0]
-    xd = state[1]
-    th = state[2]
-    thd = state[3]
-    n = int(params[SUBSTEPS])
-    h = params[DT] / n
-    for _ in range(n):
-        if params[INTEGRATOR] == 0.0:
-            a1, b1 = _accel(th, thd, f, params)
-            a2, b2 = _accel(th + 0.5 * h * thd, thd + 0.5 * h * b1, f, params)
-            a3, b3 = _accel(th + 0.5 * h * (thd + 0.5 * h * b1), thd + 0.5 * h * b2, f, params)
-            a4, b4 = _accel(th + h * (thd + 0.5 * h * b2), thd + h * b3, f, params)
-            # velocities at the four stages (dx/dt = xd, dtheta/dt = thd)
-            xd1 = xd
-            xd2 = xd + 0.5 * h * a1
-            xd3 = xd + 0.5 * h * a2
-            xd4 = xd + h * a3
-            th1 = thd
-            th2 = thd + 0.5 * h * b1
-            th3 = thd + 0.5 * h * b2
-            th4 = thd + h * b3
-            x = x + h / 6.0 * (xd1 + 2.0 * xd2 + 2.0 * xd3 + xd4)
-            th = th + h / 6.0 * (th1 + 2.0 * th2 + 2.0 * th3 + th4)
-            xd = xd + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-            thd = thd + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-        else:
-            xacc, thacc = _accel(th, thd, f, params)
-            x = x + h * xd
-            xd = xd + h * xacc
-            th = th + h * thd
-            thd = thd + h * thacc
-    state[0] = x
-    state[1] = xd
-    state[2] = th
-    state[3] = thd
-    if x < -params[X_THR] or x > params[X_THR] or th < -params[TH_THR] or th > params[TH_THR]:
-        return params[FAIL_R], True
-    return 1.0, False
+def step(state, action, params, z=0.0, mc=0):
+    """Advance one decision; returns ``(reward, terminal)``. Generic (:mod:`plasticrl.simd.generic`); the
+    integrator switch is a select."""
+    f = ld(params, FORCE, z) * (2.0 * action / (ld(params, N_ACT, z) - 1.0) - 1.0)
+    x = ld(state, 0, z)
+    xd = ld(state, 1, z)
+    th = ld(state, 2, z)
+    thd = ld(state, 3, z)
+    nsub = floor(ld(params, SUBSTEPS, z))
+    h = ld(params, DT, z) / nsub
+    rk = ld(params, INTEGRATOR, z) == 0.0
+    any_rk = anyof(rk)
+    for i in range(niter(nsub, mc)):
+        live = nsub > float(i)
+        a1, b1 = _accel(th, thd, f, params, z, mc)
+        x2 = x + h * xd  # Euler
+        xd2 = xd + h * a1
+        th2 = th + h * thd
+        thd2 = thd + h * b1
+        if any_rk:  # RK4; the stage velocities are xd + 0.5 h a1, xd + 0.5 h a2, xd + h a3 (and theta's alike)
+            a2, b2 = _accel(th + 0.5 * h * thd, thd + 0.5 * h * b1, f, params, z, mc)
+            a3, b3 = _accel(th + 0.5 * h * (thd + 0.5 * h * b1), thd + 0.5 * h * b2, f, params, z, mc)
+            a4, b4 = _accel(th + h * (thd + 0.5 * h * b2), thd + h * b3, f, params, z, mc)
+            x2 = where(rk, x + h / 6.0 * (xd + 2.0 * (xd + 0.5 * h * a1) + 2.0 * (xd + 0.5 * h * a2) + (xd + h * a3)), x2)
+            th2 = where(rk, th + h / 6.0 * (thd + 2.0 * (thd + 0.5 * h * b1) + 2.0 * (thd + 0.5 * h * b2) + (thd + h * b3)),
+                        th2)
+            xd2 = where(rk, xd + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4), xd2)
+            thd2 = where(rk, thd + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), thd2)
+        x = where(live, x2, x)
+        xd = where(live, xd2, xd)
+        th = where(live, th2, th)
+        thd = where(live, thd2, thd)
+    st(state, 0, x)
+    st(state, 1, xd)
+    st(state, 2, th)
+    st(state, 3, thd)
+    xt = ld(params, X_THR, z)
+    tt = ld(params, TH_THR, z)
+    fail = (x < -xt) | (x > xt) | (th < -tt) | (th > tt)
+    return where(fail, ld(params, FAIL_R, z), 1.0), fail

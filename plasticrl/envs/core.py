@@ -6,6 +6,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..simd.generic import ld, st
 from . import acrobot, cart_pole, mountain_car
 
 MOUNTAIN_CAR, ACROBOT, CART_POLE = 0, 1, 2
@@ -28,27 +29,33 @@ class TaskParams(NamedTuple):
 
 @njit(cache=True, error_model="numpy")
 def env_reset(family, state, params):
+    """The family's start state into ``state`` (a float row: lanes start their episodes one by one)."""
     if family == MOUNTAIN_CAR:
         mountain_car.reset(state, params)
     elif family == ACROBOT:
         acrobot.reset(state, params)
-    else:
+    elif family == CART_POLE:
         cart_pole.reset(state, params)
+    else:
+        raise ValueError("unknown task family")
 
 
 @njit(cache=True, error_model="numpy")
-def env_step(family, state, action, params):
-    """One decision of the family's dynamics: ``(reward, terminal)``."""
+def env_step(family, state, action, params, z=0.0, mc=0):
+    """One decision of the family's dynamics: ``(reward, terminal)``; generic over a float state row or
+    lane vectors (:mod:`plasticrl.simd.generic`)."""
     if family == MOUNTAIN_CAR:
-        return mountain_car.step(state, action, params)
-    elif family == ACROBOT:
-        return acrobot.step(state, action, params)
-    return cart_pole.step(state, action, params)
+        return mountain_car.step(state, action, params, z, mc)
+    if family == ACROBOT:
+        return acrobot.step(state, action, params, z, mc)
+    if family != CART_POLE:
+        raise ValueError("unknown task family")
+    return cart_pole.step(state, action, params, z, mc)
 
 
 @njit(cache=True, error_model="numpy")
-def observe(state, obs_idx, center, half, out):
+def observe(state, obs_idx, center, half, out, z=0.0):
     """Write the observed state variables, as ``(s - center) / half``, into ``out[:len(obs_idx)]``."""
     for k in range(obs_idx.shape[0]):
         i = obs_idx[k]
-        out[k] = (state[i] - center[i]) / half[i]
+        st(out, k, (ld(state, i, z) - center[i]) / half[i])

@@ -13,8 +13,9 @@ non-stationary task), reaching the goal with ``|v| > velocity_threshold`` pays `
 (-100) instead of 0; the episode ends either way.
 """
 
-import numpy as np
 from numba import njit
+
+from ..simd.generic import cos, fabs, ld, not_, st, where
 
 STATE_NAMES = ("position", "velocity")
 PARAM_NAMES = (
@@ -43,32 +44,25 @@ def reset(state, params):
 
 
 @njit(cache=True, error_model="numpy")
-def step(state, action, params):
-    """Advance one decision; returns ``(reward, terminal)``."""
-    x = state[0]
-    v = state[1]
-    throttle = 2.0 * action / (params[N_ACT] - 1.0) - 1.0
-    v += throttle * params[FORCE] - params[GRAVITY] * np.cos(3.0 * x)
-    vmax = params[MAX_SPEED]
-    if v > vmax:
-        v = vmax
-    elif v < -vmax:
-        v = -vmax
-    x += v
-    if x < params[MIN_POS]:
-        x = params[MIN_POS]
-    elif x > params[MAX_POS]:
-        x = params[MAX_POS]
-    if x == params[MIN_POS] and v < 0.0:
-        v = 0.0
-    state[0] = x
-    state[1] = v
-    if params[GOAL_INCL] != 0.0:
-        goal = x >= params[GOAL_POS]
-    else:
-        goal = x > params[GOAL_POS]
-    if goal:
-        if params[VP_PENALTY] != 0.0 and abs(v) > params[VP_THRESH]:
-            return params[VP_PENALTY], True
-        return 0.0, True
-    return -1.0, False
+def step(state, action, params, z=0.0, mc=0):
+    """Advance one decision; returns ``(reward, terminal)``. Generic (:mod:`plasticrl.simd.generic`): a
+    float state row and action, or lane vectors (``z`` the width witness, ``mc`` the lanes' math)."""
+    x = ld(state, 0, z)
+    v = ld(state, 1, z)
+    throttle = 2.0 * action / (ld(params, N_ACT, z) - 1.0) - 1.0
+    v = v + (throttle * ld(params, FORCE, z) - ld(params, GRAVITY, z) * cos(3.0 * x, mc))
+    vmax = ld(params, MAX_SPEED, z)
+    v = where(v > vmax, vmax, where(v < -vmax, -vmax, v))
+    x = x + v
+    lo = ld(params, MIN_POS, z)
+    hi = ld(params, MAX_POS, z)
+    x = where(x < lo, lo, where(x > hi, hi, x))
+    v = where((x == lo) & (v < 0.0), 0.0, v)
+    st(state, 0, x)
+    st(state, 1, v)
+    goal_pos = ld(params, GOAL_POS, z)
+    incl = ld(params, GOAL_INCL, z) != 0.0
+    goal = (incl & (x >= goal_pos)) | (not_(incl) & (x > goal_pos))
+    pen = ld(params, VP_PENALTY, z)
+    penalised = (pen != 0.0) & (fabs(v) > ld(params, VP_THRESH, z))
+    return where(goal, where(penalised, pen, 0.0), -1.0), goal

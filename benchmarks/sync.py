@@ -60,7 +60,7 @@ def _async3(R, Wf, rows, cols, pre, post, w):
 def _sync3(R, W, Y, pre, post, w):
     for i in range(R):
         sync_eq3(W, Y, pre, post, 0.3, w, True)
-    return Y[0, 0]
+    return Y[0]
 
 
 @njit(cache=True, error_model="numpy")
@@ -75,7 +75,7 @@ def _async2(R, Wf, rows, cols, pre_n, post_n, pre, post, w):
 def _sync2(R, W, Y, pre_n, post_n, pre, post, w):
     for i in range(R):
         sync_eq2(W, Y, pre_n, post_n, pre, post, 0.3, w, True)
-    return Y[0, 0]
+    return Y[0]
 
 
 @njit(cache=True, error_model="numpy")
@@ -92,7 +92,7 @@ def _sync1(R, W, Y, X, pre_n, post_n, pre, post, Gpre, Gpost, Gtheta, Hr, w):
     for i in range(R):
         sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, 0.3)
         sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, True)
-    return Y[0, 0]
+    return Y[0]
 
 
 def _sweep_calls(form: int, n_out: int, n_in: int, seed: int = 0):
@@ -100,7 +100,7 @@ def _sweep_calls(form: int, n_out: int, n_in: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     m = 3
     W = rng.normal(size=(n_out, n_in))
-    Wa, Ws, Y = W.reshape(-1).copy(), W.copy(), np.zeros((n_out, n_in))
+    Wa, Ws, Y = W.reshape(-1).copy(), W.reshape(-1).copy(), np.zeros(n_out * n_in)  # flat, as the kernels hold them
     pre, pre_n = rng.normal(size=n_in), rng.normal(size=n_in)
     post, post_n = np.tanh(rng.normal(size=n_out)), np.tanh(rng.normal(size=n_out))
     rows = np.repeat(np.arange(n_out), n_in).astype(np.int64)
@@ -114,8 +114,8 @@ def _sweep_calls(form: int, n_out: int, n_in: int, seed: int = 0):
         return ((lambda R: _async2(R, Wa, rows, cols, pre_n, post_n, pre, post, w)),
                 (lambda R: _sync2(R, Ws, Y, pre_n, post_n, pre, post, w)))
     w = rng.uniform(-1, 1, 4 * m + 4)
-    H = [np.zeros((S, m)) for _ in range(3)]
-    G = np.zeros((m, n_in)), np.zeros((m, n_out)), np.zeros((m, n_out, n_in))
+    H = [np.zeros(S * m) for _ in range(3)]
+    G = np.zeros(m * n_in), np.zeros(m * n_out), np.zeros(m * S)
     Hra, Hrs, X = np.zeros(m), np.zeros(m), np.zeros(n_in)
     return ((lambda R: _async1(R, Wa, rows, cols, pre_n, post_n, pre, post, *H, Hra, w)),
             (lambda R: _sync1(R, Ws, Y, X, pre_n, post_n, pre, post, *G, Hrs, w)))
@@ -245,18 +245,18 @@ def sweep_evidence() -> dict:
 
     rng = np.random.default_rng(0)
     n_out, n_in, m = 3, 5, 3
-    W, Y, X = rng.normal(size=(n_out, n_in)), np.zeros((n_out, n_in)), np.zeros(n_in)
+    W, Y, X = rng.normal(size=n_out * n_in), np.zeros(n_out * n_in), np.zeros(n_in)  # flat, as the kernels hold them
     v_in, v_out = rng.normal(size=n_in), rng.normal(size=n_out)
     rows, cols = np.repeat(np.arange(n_out), n_in), np.tile(np.arange(n_in), n_out)
     S = n_out * n_in
     args = {
-        "sweep_eq3": (W.reshape(-1), rows, cols, v_in, v_out, 0.3, rng.normal(size=6), 0.0, False),
+        "sweep_eq3": (W, rows, cols, v_in, v_out, 0.3, rng.normal(size=6), 0.0, False),
         "sync_eq3": (W, Y, v_in, v_out, 0.3, rng.normal(size=6), True),
-        "sweep_eq2": (W.reshape(-1), rows, cols, v_in, v_out, v_in, v_out, 0.3, rng.normal(size=8), 0.0, False),
+        "sweep_eq2": (W, rows, cols, v_in, v_out, v_in, v_out, 0.3, rng.normal(size=8), 0.0, False),
         "sync_eq2": (W, Y, v_in, v_out, v_in, v_out, 0.3, rng.normal(size=8), True),
-        "sweep_eq1": (W.reshape(-1), rows, cols, v_in, v_out, np.zeros((S, m)), np.zeros((S, m)), np.zeros((S, m)), np.zeros(m),
+        "sweep_eq1": (W, rows, cols, v_in, v_out, np.zeros(S * m), np.zeros(S * m), np.zeros(S * m), np.zeros(m),
                       rng.normal(size=16), 0.0, False),
-        "sync_eq1": (W, Y, X, v_in, v_out, np.zeros((m, n_in)), np.zeros((m, n_out)), np.zeros((m, n_out, n_in)), np.zeros(m),
+        "sync_eq1": (W, Y, X, v_in, v_out, np.zeros(m * n_in), np.zeros(m * n_out), np.zeros(m * S), np.zeros(m),
                      rng.normal(size=16), True),
     }
     import plasticrl.rule as rule

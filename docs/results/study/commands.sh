@@ -42,3 +42,6 @@ $PL +experiment=study task=cart_pole +reading=input_major,output_major,onehot3,s
 $PL +experiment=study seed=4 task=mountain_car +reading=bias_first,input_major,onehot3,sync threads=1
 $PL +experiment=study seed=3 task=acrobot +reading=sync threads=1
 $PL +experiment=study seed=4 task=acrobot +reading=input_major,output_major,bias_first threads=1
+# 7. session 6 (issue 20): cart pole and NS mountain car at the paper's scale (10 x 100, cap 100,000 / 5 x 350),
+#    evolution.target at cart pole's cap; two queues of one thread each, niced, one cell after another
+$PL +experiment=study task=cart_pole +reading=onehot3 seed=0 threads=1

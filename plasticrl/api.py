@@ -28,6 +28,7 @@ from .agents.common import Result, TestSpec, make_simulator, rule_settings, run_
 from .config import compose
 from .envs import Task, build_task
 from .experiment import prepare, set_threads
+from .lock import run_lock
 
 __all__ = ["compose_job", "evolve", "make_task", "override_strings", "run_config", "test_rule"]
 
@@ -64,13 +65,15 @@ def compose_job(overrides: Mapping[str, Any] | Iterable[str] | None = None, conf
 def run_config(cfg: DictConfig, run_dir: str | Path) -> Result:
     """Validate ``cfg`` (every key, before anything is written), then run its job in ``run_dir``.
 
-    The ``plasticrl`` command calls this with Hydra's run directory.
+    The ``plasticrl`` command calls this with Hydra's run directory. The job holds the directory's lock
+    (:mod:`plasticrl.lock`) while it runs: a second run in the same directory is refused.
     """
     job = prepare(cfg)
     set_threads(cfg)
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return job.run(out)
+    with run_lock(out):
+        return job.run(out)
 
 
 def make_task(name: str, observability: str = "partial", **overrides) -> Task:

@@ -15,6 +15,8 @@ Own configs: ``plasticrl --config-dir my_conf task=my_task`` adds the config gro
 (``my_conf/task/my_task.yaml``, ``my_conf/optimizer/...``) to the package's own.
 """
 
+import re
+import shlex
 import sys
 from pathlib import Path
 
@@ -23,8 +25,10 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from .config import CONF_DIR, GROUPS, compose, options
-from .errors import ConfigError
+from .config import CONF_DIR, GROUPS, options
+from .errors import EXIT_WRITE, ConfigError, WriteError
+from .faults import Interrupted, interruptible
+from .lock import check_free
 
 
 def fail(message: str) -> "NoReturn":  # noqa: F821
@@ -111,25 +115,128 @@ def precheck(argv: list[str]) -> None:
         return
     from .experiment import prepare
 
-    try:
-        jobs, config_multirun = sweep_jobs(overrides, config_dir)
-    except Exception as err:  # Hydra's override and composition errors are multi-line
-        fail(str(err).strip().splitlines()[0])
-    multirun = multirun or config_multirun
-    if not multirun:
-        jobs = [[o for o in overrides if not o.startswith(("hydra.", "hydra/"))]]
-    for job in jobs:
+    hydra_overrides = [o for o in overrides if o.startswith(("hydra.", "hydra/"))]
+    plain = [o for o in overrides if not o.startswith(("hydra.", "hydra/"))]
+    composed = {}
+    if not multirun:  # one composition serves the one job, unless the config itself sweeps (+experiment=study)
         try:
-            cfg = compose(job, config_dir)
+            composed[0] = compose_with_dir(plain, hydra_overrides, config_dir, False)
+            multirun = composed[0][2]
         except Exception as err:
-            fail((f"sweep job {' '.join(job)}: " if multirun else "") + str(err).strip().splitlines()[0])
+            first = err
+            multirun = None  # a sweep's values ("a,b") compose only job by job: the config may sweep
+    if multirun or multirun is None:
+        try:
+            jobs, config_multirun = sweep_jobs(overrides, config_dir)
+        except Exception as err:  # Hydra's override and composition errors are multi-line
+            fail(hydra_error(first if multirun is None else err, overrides))
+        if multirun is None and not config_multirun:
+            fail(hydra_error(first, overrides))
+        multirun, composed = True, {}
+    else:
+        jobs = [plain]
+    dirs: dict[Path, list[str]] = {}
+    for i, job in enumerate(jobs):
+        where = f"sweep job {' '.join(job)}: " if multirun else ""
+        try:
+            cfg, run_dir, _ = composed.get(i) or compose_with_dir(job, hydra_overrides, config_dir, multirun)
+        except Exception as err:
+            fail(where + hydra_error(err, job + hydra_overrides))
+        if run_dir in dirs:
+            fail(f"hydra.sweep.subdir: sweep jobs {' '.join(dirs[run_dir])} and {' '.join(job)} would both write {run_dir}; "
+                 f"give every job its own directory (a subdir naming each swept key)")
+        dirs[run_dir] = job
         try:
             prepare(cfg)
+            check_free(run_dir)
+            check_writable(run_dir)
         except ConfigError as err:
-            fail((f"sweep job {' '.join(job)}: " if multirun else "") + str(err))
+            fail(where + str(err))
+
+
+def hydra_error(err: Exception, overrides: list[str]) -> str:
+    """One line ``<key>: <Hydra's words>`` for a Hydra or OmegaConf error about ``overrides``; the key is
+    the error's own, else the override its message quotes, else the first override that does not parse."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    lines = [" ".join(line.split()) for line in str(err).strip().splitlines()]
+    lines = [line for line in lines if line and not line.startswith(("See https://hydra.cc", "^", "full_key:", "object_type=",
+                                                                     "reference_type="))]
+    text = " ".join(line if line[-1] in ".:" or i == len(lines) - 1 else line + ";" for i, line in enumerate(lines))
+    text = text or type(err).__name__
+    names = [(o, o.partition("=")[0].lstrip("+~")) for o in overrides]
+    key = next((k for o, k in names if k and (f"'{k}'" in text or o in text or re.search(rf"(^|\s){re.escape(k)}\b", text))), None)
+    key = key or getattr(err, "full_key", None) or getattr(err.__cause__, "full_key", None)
+    if key and key.startswith("hydra.") and not any(k.startswith("hydra") for _, k in names):
+        key = next((k for o, k in names if "${" in o), key)  # a bad interpolation in a value lands in Hydra's own keys
+    if text.startswith(f"Could not override '{key}'."):
+        text = f"no such key{_keys_beside(key, overrides)}; to add it, write +{key}=..."
+    if not key:
+        parser = OverridesParser.create()
+        for o, k in names:
+            try:
+                parser.parse_overrides([o])
+            except Exception:
+                key = k or o
+                text += " (the override grammar: https://hydra.cc/docs/advanced/override_grammar/basic)"
+                break
+    return f"{key or 'command line'}: {text}"
+
+
+def _keys_beside(key: str, overrides: list[str]) -> str:
+    """``; the keys of <parent>: a, b, c`` in the config the group choices of ``overrides`` compose."""
+    from omegaconf import DictConfig, OmegaConf
+
+    from .config import compose
+
+    parent = key.rpartition(".")[0]
+    try:
+        node = OmegaConf.select(compose([o for o in overrides if "=" in o and "." not in o.partition("=")[0]]), parent) \
+            if parent else None
+    except Exception:
+        return ""
+    return f"; the keys of {parent}: {', '.join(map(str, node))}" if isinstance(node, DictConfig) else ""
+
+
+def check_writable(run_dir: Path) -> None:
+    """Refuse a run directory on a read-only or full disk before Hydra writes its first file there."""
+    import os
+
+    d = run_dir
+    while not d.exists() and d != d.parent:
+        d = d.parent
+    if not os.access(d, os.W_OK):
+        raise ConfigError("hydra.run.dir", f"{run_dir} is not writable ({d} refuses writes); choose another run directory")
+    st = os.statvfs(d)
+    if st.f_bavail == 0:
+        raise ConfigError("hydra.run.dir", f"{run_dir}: the disk holding {d} is full; free space or choose another run directory")
+
+
+def compose_with_dir(job: list[str], hydra_overrides: list[str], config_dir: str | None, multirun: bool):
+    """A job's composed config (as :func:`plasticrl.config.compose` gives it), the directory Hydra will
+    run it in (``hydra.run.dir``, or ``hydra.sweep.dir``/``hydra.sweep.subdir`` under ``-m``) and whether
+    the config asks for ``hydra.mode=MULTIRUN``."""
+    from hydra import compose as hydra_compose, initialize_config_dir
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import open_dict
+
+    search = [f"hydra.searchpath=[file://{Path(config_dir).resolve()}]"] if config_dir else []
+    with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
+        cfg = hydra_compose("config", overrides=job + hydra_overrides + search, return_hydra_config=True)
+    HydraConfig.instance().set_config(cfg)
+    h = cfg.hydra
+    run_dir = Path(str(h.sweep.dir), str(h.sweep.subdir)) if multirun else Path(str(h.run.dir))
+    sweeps = str(h.mode) in ("MULTIRUN", "RunMode.MULTIRUN")
+    with open_dict(cfg):
+        del cfg["hydra"]
+    return cfg, run_dir.resolve(), sweeps
 
 
 FAILED = "FAILED.txt"  # a sweep job that failed while running leaves its one-line error here
+INTERRUPTED = "INTERRUPTED.txt"  # a sweep job stopped by SIGTERM / SIGINT leaves the signal's name here
+
+#: The last job started in this process (``last``: its directory) and the sweep's root under ``-m`` (``root``).
+RUNNING: dict = {}
 
 
 def _log(lines: list[str]) -> None:
@@ -153,14 +260,31 @@ def _app(cfg: DictConfig) -> None:
 
     hc = HydraConfig.get()
     out = Path(hc.runtime.output_dir)
-    (out / FAILED).unlink(missing_ok=True)
+    multirun = hc.mode == RunMode.MULTIRUN
+    RUNNING.update(last=out, root=Path(hc.sweep.dir) if multirun else None)
+    for marker in (FAILED, INTERRUPTED):
+        (out / marker).unlink(missing_ok=True)
     try:
         result = run_config(cfg, out)  # validates everything before writing anything
-    except ConfigError as err:  # a bad setting, or one found while running (a checkpoint of other settings)
-        if hc.mode != RunMode.MULTIRUN:
-            fail(str(err))
-        (out / FAILED).write_text(str(err) + "\n")  # the sweep goes on; SweepSummary lists it
-        print(f"plasticrl: error: {err}", file=sys.stderr)
+    except Interrupted as sig:
+        if multirun:
+            try:
+                (out / INTERRUPTED).write_text(sig.name + "\n")
+            except OSError:  # a full disk loses the mark (and main's list then counts the job as finished)
+                pass
+        raise
+    except (ConfigError, OSError) as err:  # a bad setting or file found while running; a refused write
+        status = EXIT_WRITE if isinstance(err, OSError) else 2
+        message = str(err) if isinstance(err, ConfigError | WriteError) else \
+            f"{err.filename or out}: {err.strerror or type(err).__name__}"
+        if not multirun:
+            print(f"plasticrl: error: {message}", file=sys.stderr)
+            sys.exit(status)
+        try:
+            (out / FAILED).write_text(message + "\n")  # the sweep goes on; SweepSummary lists it
+        except OSError:
+            pass
+        print(f"plasticrl: error: {message}", file=sys.stderr)
         return
     _log(result.lines)
 
@@ -180,9 +304,33 @@ class SweepSummary(Callback):
         SweepSummary.failed = len(bad)
 
 
+def interrupted_lines(sig: Interrupted, argv: list[str]) -> list[str]:
+    """What an interrupted command says: where its work is kept and the command that resumes it; under
+    ``-m`` also the sweep's jobs that finished (those with neither a FAILED nor an INTERRUPTED mark)."""
+    command = shlex.join(["plasticrl", *argv])
+    out, root = RUNNING.get("last"), RUNNING.get("root")
+    if out is None:
+        return [f"plasticrl: interrupted by {sig.name} before any job ran; nothing was written; run again: {command}"]
+    head = f"plasticrl: interrupted by {sig.name}; the generation or test chunk in progress was dropped, "
+    kept = f"everything finished is kept in {out}" + (" (checkpoint.npz: the last finished generation)"
+                                                     if (Path(out) / "checkpoint.npz").exists() else "")
+    if root is None:
+        return [head + f"{kept}; resume with: {command}"]
+    jobs = sorted(p.parent.parent for p in Path(root).rglob(".hydra/overrides.yaml"))
+    done = [j for j in jobs if not (j / FAILED).exists() and not (j / INTERRUPTED).exists()]
+    lines = [head + f"the sweep launched no further job; {len(done)} job(s) of {root} finished; resume with: {command}"]
+    return lines + [f"  finished: {j.relative_to(root)}" for j in done]
+
+
 def main() -> None:
-    precheck(sys.argv[1:])
-    _app()
+    argv = sys.argv[1:]
+    with interruptible():
+        try:
+            precheck(argv)
+            _app()
+        except Interrupted as sig:
+            print("\n".join(interrupted_lines(sig, argv)), file=sys.stderr)
+            sys.exit(sig.status)
     if SweepSummary.failed:
         sys.exit(1)
 

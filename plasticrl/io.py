@@ -1,39 +1,79 @@
 """Files: atomic writes, the online table's schema, saved rules, and checkpoints.
 
 Every file is written to a temporary name in its final directory and renamed into place, so a killed
-run never leaves a half-written table, checkpoint or rule behind. Nothing read back can run code:
-rules are JSON, checkpoints an ``.npz`` of plain numeric arrays (never ``allow_pickle``) whose JSON
-part names the arrays.
+run never leaves a half-written table, checkpoint or rule behind, and a write the disk refuses (full,
+read-only) leaves the earlier file as it was and raises :class:`~plasticrl.errors.WriteError`. Nothing
+read back can run code: rules are JSON, checkpoints an ``.npz`` of plain numeric arrays (never
+``allow_pickle``) whose JSON part names the arrays; a file that cannot be read back is a one-line
+:class:`~plasticrl.errors.ConfigError` naming it (:func:`read_table`, :func:`load_rule`,
+:func:`load_checkpoint`).
 """
 
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .errors import ConfigError
+from .errors import ConfigError, WriteError
 from .rule import rule_input_names
 
+
 def atomic_write(path: Path, write) -> Path:
-    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``."""
+    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``.
+
+    A refused write (``OSError``: no space, read-only, ...) removes the temporary file, leaves ``path``
+    as it was and raises :class:`WriteError` naming ``path``.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
+    tmp = None
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        os.close(fd)
         write(tmp)
         os.replace(tmp, path)
+    except WriteError:
+        raise
+    except OSError as err:
+        raise WriteError(path, _reason(err)) from None
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        if tmp is not None and os.path.exists(tmp):
+            try:
+                os.unlink(tmp)
+            except OSError:  # a read-only disk keeps the temporary name it refused to fill
+                pass
     return path
+
+
+def _reason(err: OSError) -> str:
+    """The system's words for a refused write; pyarrow's errors carry the errno only in their text."""
+    code = err.errno or next((int(m) for m in re.findall(r"\[errno (\d+)\]", str(err), flags=re.I)), None)
+    return os.strerror(code) if code else str(err).splitlines()[0]
 
 
 def write_parquet(df: pd.DataFrame, path: Path) -> Path:
     return atomic_write(path, lambda tmp: df.to_parquet(tmp, index=False))
+
+
+def write_text(path: Path, text: str) -> Path:
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A parquet table of a run directory; a damaged one is a :class:`ConfigError` naming the file.
+
+    Damage is reported rather than recomputed: our writes are atomic renames, so a damaged table was
+    damaged from outside (a disk, a copy, an edit), and replacing it silently would hide that.
+    """
+    try:
+        return pd.read_parquet(path)
+    except Exception as err:  # pyarrow's ArrowInvalid, OSError, ...: all alike
+        raise ConfigError(str(path), f"is not a readable parquet table ({type(err).__name__}); "
+                                     f"delete it and rerun the same command to recompute it") from None
 
 
 def online_frame(agent: str, task: str, returns: np.ndarray, steps: np.ndarray, first_trial: int = 0,
@@ -73,7 +113,7 @@ def save_rule(path: Path, weights: np.ndarray, form: int, window: int, **meta) -
         "names": names,
         **meta,
     }
-    return atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(body, indent=2) + "\n"))
+    return write_text(path, json.dumps(body, indent=2) + "\n")
 
 
 def load_rule(path: str, form: int, window: int, key: str = "agent.weights") -> np.ndarray:
@@ -84,13 +124,14 @@ def load_rule(path: str, form: int, window: int, key: str = "agent.weights") -> 
     try:
         body = json.loads(p.read_text())
         weights = np.asarray(body["weights"], dtype=np.float64)
-    except (ValueError, KeyError, TypeError) as err:
+        form_saved = int(body["form"]) if "form" in body else form
+    except (ValueError, KeyError, TypeError, OSError) as err:
         raise ConfigError(key, f"{str(p)!r} is not a rule file (JSON with a 'weights' list): {type(err).__name__}") from None
     n = len(rule_input_names(form, window))
     if weights.ndim != 1 or weights.shape[0] != n:
         raise ConfigError(key, f"{str(p)!r} holds {weights.size} weights; rule form {form} (window {window}) needs {n}")
-    if "form" in body and int(body["form"]) != form:
-        raise ConfigError(key, f"{str(p)!r} is a rule of form {body['form']}; the run is configured for form {form} (set rule=eq{body['form']})")
+    if form_saved != form:
+        raise ConfigError(key, f"{str(p)!r} is a rule of form {form_saved}; the run is configured for form {form} (set rule=eq{form_saved})")
     if not np.all(np.isfinite(weights)):
         raise ConfigError(key, f"{str(p)!r} holds non-finite weights")
     return weights

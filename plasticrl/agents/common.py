@@ -12,8 +12,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from ..config import config_int
 from ..envs import Task
-from ..errors import ConfigError
-from ..io import online_frame, write_parquet
+from ..errors import ConfigError, as_number
+from ..io import online_frame, read_table, write_parquet
 from ..paper import TABLE2
 from ..progress import Progress
 from ..rule import RuleSettings
@@ -42,13 +42,20 @@ class Job:
     run: Callable[[Path], Result]
 
 
+def _flag(value, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(key, f"must be true or false, got {value!r}")
+    return value
+
+
 def rule_settings(cfg: DictConfig) -> RuleSettings:
     """``cfg.rule`` and ``cfg.policy`` as :class:`RuleSettings` (validated, errors naming the key)."""
     r, p = cfg.rule, cfg.policy
     return RuleSettings(
         form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
         argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
-        reset_policy_state=bool(p.reset_state), init_weight=float(p.init_weight), output=str(p.output),
+        reset_policy_state=_flag(p.reset_state, "policy.reset_state"), init_weight=as_number(p.init_weight, "policy.init_weight"),
+        output=str(p.output),
         update=str(r.get("update", "async")),  # an own rule config without the key: the paper's async update
     )
 
@@ -104,7 +111,8 @@ def test_spec(cfg: DictConfig) -> TestSpec:
     episodes = config_int(cfg, "evaluation.episodes")
     last = config_int(cfg, "evaluation.last")
     seed = config_int(cfg, "seed", 0)
-    return TestSpec(trials, episodes, min(last, episodes), seed, bool(cfg.evaluation.progress), run_id(cfg))
+    progress = _flag(cfg.evaluation.progress, "evaluation.progress")
+    return TestSpec(trials, episodes, min(last, episodes), seed, progress, run_id(cfg))
 
 
 test_spec.__test__ = False
@@ -113,9 +121,7 @@ test_spec.__test__ = False
 def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None) -> Simulator:
     """The simulator of a job: ``cfg``'s rule and reading on ``task``, branch memoisation per
     ``evaluation.memo``, the trial kernel per ``evaluation.kernel``."""
-    memo = OmegaConf.select(cfg, "evaluation.memo", default=True)
-    if not isinstance(memo, bool):
-        raise ConfigError("evaluation.memo", f"must be true or false, got {memo!r}")
+    memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
     return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default="lanes")))
 
 
@@ -139,7 +145,7 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
         n = min(chunk, spec.trials - start)
         saved = scratch / f"{label}_trials_{start}_{n}.parquet" if scratch is not None else None
         if saved is not None and saved.exists():
-            frames.append(pd.read_parquet(saved))
+            frames.append(read_table(saved))
             continue
         ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)
         frames.append(online_frame(label, sim.task.name, ro.returns[0], ro.steps[0], first_trial=start, seed=spec.seed, run=spec.run))

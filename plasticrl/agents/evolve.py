@@ -36,7 +36,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int
 from ..envs import Task
 from ..errors import ConfigError, require
-from ..io import load_checkpoint, save_checkpoint, save_rule, with_run, write_parquet
+from ..io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
 from ..optim import CMACoSyNe, CoSyNe
 from ..progress import Progress
 from ..rng import stream_seed
@@ -206,7 +206,7 @@ def finished_run(out: Path, run: str) -> Result | None:
     paths = [out / "online.parquet", out / "evolution.parquet"]
     if not all(p.exists() for p in paths):
         return None
-    online, evo = (pd.read_parquet(p) for p in paths)
+    online, evo = (read_table(p) for p in paths)
     if "run" not in online or set(online["run"].astype(str)) != {run}:
         return None
     lines = [f"done earlier: {out} holds this run's tables (run {run}); delete online.parquet to test again"]

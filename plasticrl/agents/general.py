@@ -44,7 +44,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int
 from ..envs import Task
 from ..errors import ConfigError, require
-from ..io import save_checkpoint, save_rule, with_run, write_parquet
+from ..io import save_checkpoint, save_rule, with_run, write_parquet, write_text
 from ..normalise import bounds, normalise
 from ..progress import Progress
 from ..simulate import Simulator
@@ -227,7 +227,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         shutil.rmtree(out / ".partial", ignore_errors=True)
         test_s = time.perf_counter() - t1
         info = run_meta(cfg, train_s=train_s, test_s=test_s, wall_s=train_s + test_s)
-        (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+        write_text(out / "run.json", json.dumps(info, indent=2, default=str) + "\n")
         from ..report.general import write_general_report  # matplotlib only when a report is written
 
         report = write_general_report(out, df, info, compare=compare, evolution=evo)

@@ -26,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int, reading_overlay
 from ..envs import Task, build_task, with_schedule
 from ..errors import require
-from ..io import load_rule, with_run, write_parquet
+from ..io import load_rule, read_table, with_run, write_parquet
 from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from ..sarsa import SarsaSettings
 from . import evolve
@@ -96,12 +96,12 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                         sub = out / ".profile" / f"s{s}"  # hidden: the report reads profile/online.parquet only
                         sub.mkdir(parents=True, exist_ok=True)
                         lines += job.run(sub).lines
-                        frames.append(pd.read_parquet(sub / "online.parquet"))
+                        frames.append(read_table(sub / "online.parquet"))
                     df = pd.concat(frames, ignore_index=True)
                     df["agent"] = df["agent"].astype(str).map(PROFILE_AGENTS).astype("category")
                     df["reading"] = pd.Categorical([str(profile)] * len(df))
                     write_parquet(df, d / "online.parquet")
-                df = pd.read_parquet(d / "online.parquet")
+                df = read_table(d / "online.parquet")
                 lines.append(summary_line(df, task.name, "rule_profile", spec.last, "rule_final")
                              + f"   (per-task profile: +reading={profile})")
             elif part == "paper":
@@ -109,13 +109,13 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                     df = run_test_phase(make_simulator(cfg, task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")
                     write_parquet(df, d / "online.parquet")
                     shutil.rmtree(d / ".partial", ignore_errors=True)
-                df = pd.read_parquet(d / "online.parquet")
+                df = read_table(d / "online.parquet")
                 lines.append(summary_line(df, task.name, "rule_paper", spec.last, "rule_final"))
             elif part in sarsa:
                 if not (d / "online.parquet").exists():
                     t, s = sarsa[part]
                     write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part), d / "online.parquet")
-                df = pd.read_parquet(d / "online.parquet")
+                df = read_table(d / "online.parquet")
                 lines.append(summary_line(df, task.name, part, spec.last, PAPER_COLUMN_FOR_AGENT.get(part, part)))
             elif part == "generalisation":
                 if not (d / "generalisation.parquet").exists():

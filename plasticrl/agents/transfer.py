@@ -38,7 +38,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import compose, config_int
 from ..envs import Task, build_task
 from ..errors import require
-from ..io import load_rule, write_parquet
+from ..io import load_rule, write_parquet, write_text
 from ..normalise import NORMALISED_TASKS, bounds
 from ..rule import RuleSettings
 from ..simulate import Simulator
@@ -208,7 +208,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         shutil.rmtree(out / ".partial", ignore_errors=True)
         wall = time.perf_counter() - t0
         meta = run_meta(cfg, wall_s=wall)
-        (out / "run.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+        write_text(out / "run.json", json.dumps(meta, indent=2, default=str) + "\n")
         from ..report.general import write_transfer_report  # matplotlib only when a report is written
 
         report = write_transfer_report(out, df, meta)

@@ -8,6 +8,7 @@ setting never leaves a partial run directory behind. Every agent (:mod:`plasticr
 from importlib import import_module
 
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import ConfigAttributeError, ConfigKeyError
 
 from .agents.common import Job
 from .config import config_int
@@ -30,13 +31,18 @@ def prepare(cfg: DictConfig) -> Job:
     try:
         OmegaConf.resolve(cfg)
     except Exception as err:  # omegaconf interpolation errors are multi-line; keep the first line
-        raise ConfigError("config", str(err).splitlines()[0]) from None
-    agent = cfg.agent.name
-    require(agent in AGENTS, "agent", f"must be one of {list(AGENTS)}, got {agent!r}")
-    if cfg.threads is not None:
-        config_int(cfg, "threads")
-    task = build_task(cfg.task, str(cfg.observability))
-    return import_module(AGENTS[agent]).prepare(cfg, task)
+        raise ConfigError(getattr(err, "full_key", None) or "config", str(err).splitlines()[0]) from None
+    try:
+        agent = cfg.agent.name
+        require(agent in AGENTS, "agent", f"must be one of {list(AGENTS)}, got {agent!r}")
+        if cfg.threads is not None:
+            config_int(cfg, "threads")
+        task = build_task(cfg.task, str(cfg.observability))
+        return import_module(AGENTS[agent]).prepare(cfg, task)
+    except (ConfigAttributeError, ConfigKeyError) as err:  # a node deleted (~key) or replaced by a scalar
+        key = err.full_key or "config"
+        raise ConfigError(key, f"is required (it was deleted, or the node holding it was replaced by a value): "
+                               f"{str(err).splitlines()[0]}") from None
 
 
 def set_threads(cfg: DictConfig) -> None:

@@ -7,11 +7,11 @@ variables the agent observes and how they are scaled. :func:`build_task` turns a
 """
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ConfigError, require
+from ..errors import ConfigError, as_number, require
 from . import acrobot, cart_pole, core, mountain_car
 
 FAMILIES = {
@@ -62,6 +62,20 @@ def _get(cfg: Mapping, key: str, prefix: str):
     return cfg[key]
 
 
+def _section(cfg: Mapping, key: str, prefix: str) -> Mapping:
+    """``cfg[key]``, which must be a mapping of keys."""
+    v = _get(cfg, key, prefix)
+    require(isinstance(v, Mapping), f"{prefix}.{key}", f"must be a mapping of keys, got {v!r}")
+    return v
+
+
+def _list(cfg: Mapping, key: str, prefix: str) -> list:
+    """``cfg[key]``, which must be a list."""
+    v = _get(cfg, key, prefix)
+    require(isinstance(v, Sequence) and not isinstance(v, str), f"{prefix}.{key}", f"must be a list, got {v!r}")
+    return list(v)
+
+
 def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
     """Build a :class:`Task` from a task config mapping (``cfg.task``)."""
     require(observability in OBSERVABILITIES, "observability", f"must be one of {list(OBSERVABILITIES)}, got {observability!r}")
@@ -70,46 +84,44 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
     require(family in FAMILIES, "task.family", f"must be one of {sorted(FAMILIES)}, got {family!r}")
     family_id, module = FAMILIES[family]
 
-    physics = dict(_get(cfg, "physics", "task"))
+    require(isinstance(cfg, Mapping), "task", f"must be a task config (a mapping of keys), got {cfg!r}")
+    physics = dict(_section(cfg, "physics", "task"))
     unknown = sorted(set(physics) - set(module.PARAM_NAMES))
     require(not unknown, f"task.physics.{unknown[0] if unknown else ''}", f"unknown constant; allowed: {list(module.PARAM_NAMES)}")
     missing = [k for k in module.PARAM_NAMES if k not in physics]
     require(not missing, f"task.physics.{missing[0] if missing else ''}", "is required")
     for key, allowed in getattr(module, "CHOICES", {}).items():
-        require(float(physics[key]) in allowed, f"task.physics.{key}", f"must be one of {list(allowed)}, got {physics[key]}")
-    base = np.array([float(physics[k]) for k in module.PARAM_NAMES], dtype=np.float64)
-    n_actions = int(physics["n_actions"])
-    require(n_actions >= 2, "task.physics.n_actions", f"must be an integer >= 2, got {physics['n_actions']}")
+        require(as_number(physics[key], f"task.physics.{key}") in allowed, f"task.physics.{key}", f"must be one of {list(allowed)}, got {physics[key]}")
+    n_actions = as_number(physics["n_actions"], "task.physics.n_actions", low=2, integer=True)
+    base = np.array([as_number(physics[k], f"task.physics.{k}") for k in module.PARAM_NAMES], dtype=np.float64)
 
-    max_steps = int(_get(cfg, "max_steps", "task"))
-    require(max_steps >= 1, "task.max_steps", f"must be an integer >= 1, got {max_steps}")
-    reward_scale = float(cfg.get("reward_scale", 1.0))
-    require(reward_scale > 0, "task.reward_scale", f"must be > 0, got {reward_scale}")
+    max_steps = as_number(_get(cfg, "max_steps", "task"), "task.max_steps", low=1, integer=True)
+    reward_scale = as_number(cfg.get("reward_scale", 1.0), "task.reward_scale", low=0, above=True)
 
-    obs = _get(cfg, "observation", "task")
+    obs = _section(cfg, "observation", "task")
     names = module.STATE_NAMES
-    center = np.asarray(list(_get(obs, "center", "task.observation")), dtype=np.float64)
-    half = np.asarray(list(_get(obs, "half_range", "task.observation")), dtype=np.float64)
+    center = np.asarray([as_number(v, "task.observation.center") for v in _list(obs, "center", "task.observation")], dtype=np.float64)
+    half = np.asarray([as_number(v, "task.observation.half_range") for v in _list(obs, "half_range", "task.observation")], dtype=np.float64)
     require(center.shape == (len(names),), "task.observation.center", f"must have {len(names)} values ({list(names)})")
     require(half.shape == (len(names),) and bool(np.all(half > 0)), "task.observation.half_range", f"must be {len(names)} positive values ({list(names)})")
     if observability == "full":
         observed = list(names)
     else:
-        observed = list(_get(obs, "partial", "task.observation"))
-        bad = [v for v in observed if v not in names]
+        observed = _list(obs, "partial", "task.observation")
+        bad = [v for v in observed if not isinstance(v, str) or v not in names]
         require(not bad, "task.observation.partial", f"unknown variable {bad[0] if bad else ''!r}; allowed: {list(names)}")
     obs_idx = np.array([names.index(v) for v in observed], dtype=np.int64)
 
     levels, level_values, block = base[None, :].copy(), np.array([np.nan]), 1
     sched = cfg.get("schedule")
     if sched:
+        sched = _section(cfg, "schedule", "task")
         param = str(_get(sched, "parameter", "task.schedule"))
         require(param in module.PARAM_NAMES, "task.schedule.parameter", f"must be one of {list(module.PARAM_NAMES)}, got {param!r}")
-        values = [float(v) for v in _get(sched, "levels", "task.schedule")]
+        values = [as_number(v, "task.schedule.levels") for v in _list(sched, "levels", "task.schedule")]
         require(len(values) >= 1 and all(0.0 <= v <= 1.0 for v in values), "task.schedule.levels", f"must be a non-empty list of difficulties in [0, 1], got {values}")
-        block = int(_get(sched, "block", "task.schedule"))
-        require(block >= 1, "task.schedule.block", f"must be an integer >= 1, got {block}")
-        scale = float(_get(sched, "scale", "task.schedule"))
+        block = as_number(_get(sched, "block", "task.schedule"), "task.schedule.block", low=1, integer=True)
+        scale = as_number(_get(sched, "scale", "task.schedule"), "task.schedule.scale")
         levels = np.repeat(base[None, :], len(values), axis=0)
         levels[:, module.PARAM_NAMES.index(param)] = scale * np.asarray(values)
         level_values = np.asarray(values, dtype=np.float64)

@@ -83,32 +83,51 @@ def _expected_chunk(sim, X, n_episodes, seed, first_rule, max_branches, fallback
 
 
 class RayBackend:
-    """Evaluate a population on Ray: chunks of rules as tasks, numbered so results equal the local ones."""
+    """Evaluate a population on Ray: chunks of rules as tasks, numbered so results equal the local ones.
+
+    A chunk whose worker process dies is run again (``max_retries``): a chunk's numbers depend only on
+    its rules and stream numbers, so the retried generation equals the local backend's. A cluster that
+    cannot be reached, or is lost for good, is a one-line error (:class:`ConfigError` of ``ray.address``);
+    the checkpoint keeps the last finished generation.
+    """
+
+    RETRIES = 3
 
     def __init__(self, sim: Simulator, address, chunks):
         try:
             import ray
         except ImportError:
             raise ConfigError("evaluation.backend", "'ray' needs the ray package: pip install 'plasticrl[ray]'") from None
-        self.ray = ray
+        self.ray, self.address = ray, address
         if not ray.is_initialized():
-            ray.init(address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+            try:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+            except Exception as err:  # no cluster there, or not a Ray address
+                raise ConfigError("ray.address", f"cannot join a Ray cluster at {address!r} ({type(err).__name__}); start one "
+                                                 f"(ray start --head) or set ray.address=null for a local one") from None
         self.chunks = int(chunks or max(1, int(ray.cluster_resources().get("CPU", 1))))
         self.sim_ref = ray.put(sim)
-        self.remote = ray.remote(_ray_chunk)
-        self.remote_expected = ray.remote(_expected_chunk)
+        self.remote = ray.remote(max_retries=self.RETRIES)(_ray_chunk)
+        self.remote_expected = ray.remote(max_retries=self.RETRIES)(_expected_chunk)
 
     def _bounds(self, n):
         b = np.linspace(0, n, min(self.chunks, n) + 1).astype(int)
         return [(int(x), int(y)) for x, y in zip(b[:-1], b[1:]) if y > x]
 
+    def _get(self, refs):
+        try:
+            return self.ray.get(refs)
+        except self.ray.exceptions.RayError as err:  # workers lost past the retries, a lost node or head
+            raise ConfigError("ray.address", f"the Ray cluster at {self.address!r} failed mid-generation ({type(err).__name__}); "
+                                             f"the checkpoint keeps the last finished generation: rerun to resume") from None
+
     def __call__(self, X, n_trials, n_episodes, seed):
-        parts = self.ray.get([self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, a) for a, b in self._bounds(X.shape[0])])
+        parts = self._get([self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, a) for a, b in self._bounds(X.shape[0])])
         return np.concatenate([p[0] for p in parts], axis=0), np.concatenate([p[1] for p in parts])
 
     def expected(self, X, n_episodes, seed, max_branches, fallback_trials):
-        parts = self.ray.get([self.remote_expected.remote(self.sim_ref, X[a:b], n_episodes, seed, a, max_branches, fallback_trials)
-                              for a, b in self._bounds(X.shape[0])])
+        parts = self._get([self.remote_expected.remote(self.sim_ref, X[a:b], n_episodes, seed, a, max_branches, fallback_trials)
+                           for a, b in self._bounds(X.shape[0])])
         return tuple(np.concatenate([p[f] for p in parts], axis=0) for f in range(3))
 
 

@@ -1,0 +1,123 @@
+"""A lost Ray worker (``-m slow``): a local two-node Ray cluster on 127.0.0.1 that the test starts and stops
+itself; a worker process is killed (-9) while it runs a chunk of the population, and the generation still
+completes, equal to the local backend."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow
+
+RAY = str(Path(sys.executable).parent / "ray")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _procs():
+    """``{pid: (ppid, cmdline)}`` of every process."""
+    out = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+                out[int(d.name)] = (ppid, (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace"))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+def _workers_running_a_chunk(temp: str, node_ip_marker: str):
+    """Worker processes of *this* cluster's worker node (children of its raylet) running a population chunk."""
+    procs = _procs()
+    raylets = {p for p, (_, cmd) in procs.items() if "raylet" in cmd.split(" ")[0] and temp in cmd and node_ip_marker in cmd}
+    return [p for p, (pp, cmd) in procs.items() if pp in raylets and cmd.startswith("ray::_ray_chunk")]
+
+
+def _stop(temp: str) -> None:
+    """Stop this cluster's processes only (those naming its temp dir, and their children), by PID:
+    ``ray stop`` would stop every Ray process of the machine, other people's clusters included."""
+    procs = _procs()
+    ours = {p for p, (_, cmd) in procs.items() if temp in cmd and p != os.getpid()}
+    while True:
+        more = {p for p, (pp, _) in procs.items() if pp in ours} - ours
+        if not more:
+            break
+        ours |= more
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for pid in ours:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        time.sleep(1)
+
+
+@pytest.fixture
+def cluster():
+    """A head (1 CPU) and one worker node (2 CPUs) on 127.0.0.1, in a temp dir of their own; always stopped."""
+    temp = tempfile.mkdtemp(prefix="prl-ray-", dir="/tmp")  # short: Ray's socket paths are length-limited
+    port = _free_port()
+    env = {k: v for k, v in os.environ.items() if not k.startswith("RAY_")}
+    env["RAY_USAGE_STATS_ENABLED"] = "0"
+    env["RAY_TMPDIR"] = temp  # not /tmp/ray: its ray_current_cluster file would point others' address=auto here
+    common = ["--node-ip-address=127.0.0.1", "--disable-usage-stats"]
+    try:
+        subprocess.run([RAY, "start", "--head", f"--port={port}", "--num-cpus=1", f"--temp-dir={temp}",
+                        "--include-dashboard=false", f"--node-manager-port={_free_port()}",
+                        f"--object-manager-port={_free_port()}", *common], check=True, env=env, capture_output=True)
+        worker_port = _free_port()
+        subprocess.run([RAY, "start", f"--address=127.0.0.1:{port}", "--num-cpus=2", f"--node-manager-port={worker_port}",
+                        f"--object-manager-port={_free_port()}", *common], check=True, env=env, capture_output=True)
+        yield f"127.0.0.1:{port}", temp, f"--node_manager_port={worker_port}"
+    finally:
+        import ray
+
+        ray.shutdown()
+        _stop(temp)
+
+
+def test_a_worker_killed_mid_generation_is_retried_and_the_generation_equals_the_local_backend(cluster):
+    import ray
+
+    from plasticrl.agents.evolve import Fitness, LocalBackend, make_backend
+    from plasticrl.simulate import Simulator
+
+    from .conftest import compose_cfg, make_task
+
+    address, temp, worker_node = cluster
+    sim = Simulator(make_task("acrobot"))
+    X = np.random.default_rng(5).uniform(-1, 1, (60, 6))
+    cfg = compose_cfg("evaluation.backend=ray", f"ray.address={address}", "ray.chunks=3")
+    backend = make_backend(cfg, sim)
+    backend(X[:3], 1, 1, 0)  # every worker has the kernels compiled before the generation that loses one
+    fitness = Fitness(backend, trials=2, episodes=60, last=10, seed=7, trial=0)
+    got = {}
+    run = threading.Thread(target=lambda: got.setdefault("f", fitness(X)))
+    run.start()
+    killed = []
+    while not killed and run.is_alive():
+        for pid in _workers_running_a_chunk(temp, worker_node):
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+            break
+        time.sleep(0.05)
+    run.join()
+    assert killed, "the generation ended before a worker could be killed"
+    assert killed[0] not in _procs()
+    local = Fitness(LocalBackend(sim), trials=2, episodes=60, last=10, seed=7, trial=0)
+    np.testing.assert_array_equal(got["f"], local(X))
+    print(f"killed worker {killed[0]} mid-generation; the generation completed equal to the local backend")
+    ray.shutdown()

@@ -166,6 +166,7 @@ def hydra_error(err: Exception, overrides: list[str]) -> str:
     text = text or type(err).__name__
     names = [(o, o.partition("=")[0].lstrip("+~")) for o in overrides]
     key = next((k for o, k in names if k and (f"'{k}'" in text or o in text or re.search(rf"(^|\s){re.escape(k)}\b", text))), None)
+    key = key or next((k for o, k in names if k and "=" in o and f"'{o.partition('=')[2]}'" in text), None)  # a value it quotes
     key = key or getattr(err, "full_key", None) or getattr(err.__cause__, "full_key", None)
     if key and key.startswith("hydra.") and not any(k.startswith("hydra") for _, k in names):
         key = next((k for o, k in names if "${" in o), key)  # a bad interpolation in a value lands in Hydra's own keys

@@ -103,6 +103,7 @@ KNOWN = [
     (["evaluation.trails=3"], "evaluation.trails: no such key; the keys of evaluation: trials, episodes, last"),
     (["task.fitness.last=${oops}"], "task.fitness.last: Interpolation key 'oops' not found"),
     (["agent=rule", "agent.weights=/etc/passwd"], "agent.weights: '/etc/passwd' is not a rule file"),
+    (["reproduction=${oops}"], "reproduction: Error resolving interpolation '${oops}'"),  # found by the fuzz
 ]
 
 

@@ -86,9 +86,10 @@ class RayBackend:
     """Evaluate a population on Ray: chunks of rules as tasks, numbered so results equal the local ones.
 
     A chunk whose worker process dies is run again (``max_retries``): a chunk's numbers depend only on
-    its rules and stream numbers, so the retried generation equals the local backend's. A cluster that
-    cannot be reached, or is lost for good, is a one-line error (:class:`ConfigError` of ``ray.address``);
-    the checkpoint keeps the last finished generation.
+    its rules and stream numbers, so the retried generation equals the local backend's. Chunks that still
+    fail after the retries, and a ``ray.init`` that raises, are a one-line error (:class:`ConfigError` of
+    ``ray.address``). Not handled: Ray's own client waits on an unreachable address, retrying with its own
+    log lines, and ends the process (exit 1) a minute after losing the head; the checkpoint stays intact.
     """
 
     RETRIES = 3

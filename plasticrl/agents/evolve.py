@@ -43,7 +43,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int
 from ..envs import Task
 from ..errors import ConfigError, require
-from ..io import load_checkpoint, save_checkpoint, save_rule, with_run, write_parquet
+from ..io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
 from ..optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
 from ..progress import Progress
 from ..rng import stream_seed
@@ -90,32 +90,52 @@ def _expected_chunk(sim, X, n_episodes, seed, first_rule, max_branches, fallback
 
 
 class RayBackend:
-    """Evaluate a population on Ray: chunks of rules as tasks, numbered so results equal the local ones."""
+    """Evaluate a population on Ray: chunks of rules as tasks, numbered so results equal the local ones.
+
+    A chunk whose worker process dies is run again (``max_retries``): a chunk's numbers depend only on
+    its rules and stream numbers, so the retried generation equals the local backend's. Chunks that still
+    fail after the retries, and a ``ray.init`` that raises, are a one-line error (:class:`ConfigError` of
+    ``ray.address``). Not handled: Ray's own client waits on an unreachable address, retrying with its own
+    log lines, and ends the process (exit 1) a minute after losing the head; the checkpoint stays intact.
+    """
+
+    RETRIES = 3
 
     def __init__(self, sim: Simulator, address, chunks):
         try:
             import ray
         except ImportError:
             raise ConfigError("evaluation.backend", "'ray' needs the ray package: pip install 'plasticrl[ray]'") from None
-        self.ray = ray
+        self.ray, self.address = ray, address
         if not ray.is_initialized():
-            ray.init(address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+            try:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+            except Exception as err:  # no cluster there, or not a Ray address
+                raise ConfigError("ray.address", f"cannot join a Ray cluster at {address!r} ({type(err).__name__}); start one "
+                                                 f"(ray start --head) or set ray.address=null for a local one") from None
         self.chunks = int(chunks or max(1, int(ray.cluster_resources().get("CPU", 1))))
         self.sim_ref = ray.put(sim)
-        self.remote = ray.remote(_ray_chunk)
-        self.remote_expected = ray.remote(_expected_chunk)
+        self.remote = ray.remote(max_retries=self.RETRIES)(_ray_chunk)
+        self.remote_expected = ray.remote(max_retries=self.RETRIES)(_expected_chunk)
 
     def _bounds(self, n):
         b = np.linspace(0, n, min(self.chunks, n) + 1).astype(int)
         return [(int(x), int(y)) for x, y in zip(b[:-1], b[1:]) if y > x]
 
+    def _get(self, refs):
+        try:
+            return self.ray.get(refs)
+        except self.ray.exceptions.RayError as err:  # workers lost past the retries, a lost node or head
+            raise ConfigError("ray.address", f"the Ray cluster at {self.address!r} failed mid-generation ({type(err).__name__}); "
+                                             f"the checkpoint keeps the last finished generation: rerun to resume") from None
+
     def __call__(self, X, n_trials, n_episodes, seed):
-        parts = self.ray.get([self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, a) for a, b in self._bounds(X.shape[0])])
+        parts = self._get([self.remote.remote(self.sim_ref, X[a:b], n_trials, n_episodes, seed, a) for a, b in self._bounds(X.shape[0])])
         return np.concatenate([p[0] for p in parts], axis=0), np.concatenate([p[1] for p in parts])
 
     def expected(self, X, n_episodes, seed, max_branches, fallback_trials):
-        parts = self.ray.get([self.remote_expected.remote(self.sim_ref, X[a:b], n_episodes, seed, a, max_branches, fallback_trials)
-                              for a, b in self._bounds(X.shape[0])])
+        parts = self._get([self.remote_expected.remote(self.sim_ref, X[a:b], n_episodes, seed, a, max_branches, fallback_trials)
+                           for a, b in self._bounds(X.shape[0])])
         return tuple(np.concatenate([p[f] for p in parts], axis=0) for f in range(3))
 
 
@@ -237,7 +257,7 @@ def finished_run(out: Path, run: str) -> Result | None:
     paths = [out / "online.parquet", out / "evolution.parquet"]
     if not all(p.exists() for p in paths):
         return None
-    online, evo = (pd.read_parquet(p) for p in paths)
+    online, evo = (read_table(p) for p in paths)
     if "run" not in online or set(online["run"].astype(str)) != {run}:
         return None
     lines = [f"done earlier: {out} holds this run's tables (run {run}); delete online.parquet to test again"]
@@ -305,7 +325,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 save_checkpoint(ckpt_path, state, "evolution")
                 done = k * n_gen + opt.generation
                 prog.update(done, f"trial {k + 1}/{n_evo}  best {np.max(f):9.2f}  ever {opt.best_f:9.2f}  "
-                                  f"{(opt.evaluations - e0) / max(wall, 1e-9):8.0f} evals/s")
+                                  f"{(fit.evaluated - e0) / max(wall, 1e-9):8.0f} evals/s")
             kernel_s += fit.kernel_s
             state["best"].append((float(opt.best_f), opt.best_x.copy(), k))
             state["trial"], state["opt"], state["calls"] = k + 1, None, 0

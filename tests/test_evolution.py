@@ -22,13 +22,20 @@ def _tables(out):
     return evo, pd.read_parquet(out / "online.parquet"), (out / "rule_final.json").read_text()
 
 
-@pytest.mark.parametrize("task, opt", [("acrobot", "cosyne"), ("cart_pole", "cma_cosyne"), ("mountain_car", "cmaes"),
-                                       ("acrobot", "openai_es")])
-def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt):
-    extra = ["task.max_steps=300", "optimizer.cma_iterations=2"] if task == "cart_pole" else []
+POLE = ["optimizer.cma_iterations=2"]
+
+
+@pytest.mark.parametrize("task, opt, extra", [
+    ("acrobot", "cosyne", []), ("cart_pole", "cma_cosyne", ["task.max_steps=300", *POLE]), ("mountain_car", "cmaes", []),
+    ("acrobot", "openai_es", []),
+    ("cart_pole", "cma_cosyne", ["task.max_steps=40", "evolution.trials=3", *POLE]),  # trials stop at evolution.target
+])
+def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt, extra):
     cfg = compose_cfg(f"task={task}", f"optimizer={opt}", *SMALL, *extra)
     whole = tmp_path / "whole"
     prepare(cfg.copy()).run(whole)
+    if "task.max_steps=40" in extra:  # the case is there to resume across a stopped trial
+        assert pd.read_parquet(whole / "evolution.parquet")["at_target"].any()
 
     calls = {"n": 0}
     original = evolution.Fitness.__call__

@@ -1,7 +1,7 @@
 """``evolution.target``: an evolutionary trial stops once its best fitness reaches the task's maximum (issue 20).
 
-Checked against the same run without a target (identical up to the stop, the same final rule) and against an
-uninterrupted run after a kill; the rows after the stop carry no evaluations and run on flat.
+Checked against the same run without a target (identical up to the stop, the same final rule); the rows after the
+stop carry no evaluations and run on flat. Resuming across a stopped trial: tests/test_evolution.py's kill/resume test.
 """
 
 import numpy as np
@@ -94,32 +94,6 @@ def test_cma_cosyne_stops_inside_the_generation(tmp_path):
         assert row["best_ever"] == 40
     assert (evo.loc[~evo["at_target"], "evaluations"] == per_gen).all()
     assert evo.loc[evo["at_target"], "evaluations"].sum() < per_gen * len(hits)  # some generation was cut short
-
-
-def test_resume_with_a_stopped_trial_equals_uninterrupted(tmp_path, monkeypatch):
-    cfg = compose_cfg(*SMALL, "optimizer.cma_iterations=2")
-    whole = tmp_path / "whole"
-    prepare(cfg.copy()).run(whole)
-    assert _evo(whole)["at_target"].any()
-
-    calls = {"n": 0}
-    original = evolution.Fitness.__call__
-
-    def dying(self, X):
-        calls["n"] += 1
-        if calls["n"] == 9:
-            raise KeyboardInterrupt("killed")
-        return original(self, X)
-
-    cut = tmp_path / "cut"
-    monkeypatch.setattr(evolution.Fitness, "__call__", dying)
-    with pytest.raises(KeyboardInterrupt):
-        prepare(cfg.copy()).run(cut)
-    monkeypatch.setattr(evolution.Fitness, "__call__", original)
-    prepare(cfg.copy()).run(cut)
-    pd.testing.assert_frame_equal(_evo(whole), _evo(cut))
-    pd.testing.assert_frame_equal(pd.read_parquet(whole / "online.parquet"), pd.read_parquet(cut / "online.parquet"))
-    assert (whole / "rule_final.json").read_text() == (cut / "rule_final.json").read_text()
 
 
 def test_target_line_counts_trials_and_generations():

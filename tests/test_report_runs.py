@@ -81,3 +81,25 @@ def test_report_shows_median_min_max_and_both_p_values(tmp_path):
     assert "ours better in 3/3 runs" in text
     assert "p pooled episodes (paper's reading)" in text and "p per run (trial means)" in text
     assert (tmp_path / "table2_runs.parquet").exists() and (tmp_path / "tests.parquet").exists()
+
+
+def test_runs_table_counts_episodes_per_trial_not_summed_over_runs():
+    from plasticrl.report.report import _runs_table
+
+    t = _runs_table(runs_online([-100.0, -120.0, -110.0], trials=2, episodes=5)).set_index("agent")
+    assert t.loc["Rule (Gen 100)", ["runs", "trials per run", "episodes per trial"]].tolist() == [3, 2, 5]
+    assert t.loc["SARSA (full)", ["runs", "trials per run", "episodes per trial"]].tolist() == [1, 2, 5]
+    evo = pd.DataFrame({"task": "mountain_car", "run": ["r0", "r1", "r2"] * 30, "trial": 0, "generation": np.repeat(range(30), 3)})
+    assert "Rule (Gen 30)" in _runs_table(runs_online([-100.0, -120.0, -110.0], trials=2, episodes=5), evo)["agent"].tolist()
+
+
+def test_figure1_legend_names_the_generations_that_ran(tmp_path, monkeypatch):
+    from plasticrl.report import figures
+
+    df = runs_online([-100.0], trials=2, episodes=5)
+    evo = pd.DataFrame({"task": "mountain_car", "run": "r0", "trial": 0, "generation": range(30), "best": -150.0})
+    seen = []
+    real = figures._plot_online
+    monkeypatch.setattr(figures, "_plot_online", lambda ax, onl, n=None, labels=None: (seen.append(labels), real(ax, onl, n, labels)))
+    figures.figure1(evo, df, tmp_path / "f.png")
+    assert seen == [{"rule_final": "Rule (Gen 30)", "sarsa_full": "SARSA (full)"}]

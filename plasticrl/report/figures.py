@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from plasticrl.errors import ConfigError
 
 from .. import paper
-from .tables import ONLINE_COLUMNS, ordered, require_columns
+from .tables import ONLINE_COLUMNS, generation_labels, ordered, require_columns
 
 DPI = 100
 FIGURE1_WIDTH_IN = 10.0
@@ -86,14 +86,15 @@ def _mean_curves(online_df: pd.DataFrame, max_episodes: int | None) -> dict[str,
     return {a: curves.loc[a] for a in ordered(agents.unique(), AGENT_ORDER)}
 
 
-def _plot_online(ax, online_df: pd.DataFrame, max_episodes: int | None = None) -> None:
-    """Mean return per episode over trials, one line per agent in the Figure 1 styles."""
+def _plot_online(ax, online_df: pd.DataFrame, max_episodes: int | None = None, labels: dict | None = None) -> None:
+    """Mean return per episode over trials, one line per agent in the Figure 1 styles; ``labels``: agent -> legend
+    text (default the paper's label)."""
     if online_df.empty:
         _no_data(ax, "no online data")
         return
     for agent, curve in _mean_curves(online_df, max_episodes).items():
         style = AGENT_STYLES.get(agent, {"linewidth": 1.0})
-        ax.plot(curve.index.to_numpy(), curve.to_numpy(), label=paper.agent_label(agent), **style)
+        ax.plot(curve.index.to_numpy(), curve.to_numpy(), label=(labels or {}).get(agent, paper.agent_label(agent)), **style)
     ax.set_xlabel("episode")
     ax.set_ylabel("mean return")
 
@@ -204,16 +205,20 @@ def figure1(evolution_df: pd.DataFrame | None, online_df: pd.DataFrame | None, p
     fig = new_figure((FIGURE1_WIDTH_IN, FIGURE1_ROW_HEIGHT_IN * len(tasks)))
     axes = fig.subplots(len(tasks), 2, squeeze=False)
     empty = pd.DataFrame(columns=list(ONLINE_COLUMNS) + ["generation", "best"])
+    labels = {} if online_df is None or online_df.empty else generation_labels(online_df, evolution_df)
+    shown = None
     for row, task in enumerate(tasks):
         left, right = axes[row]
         evo = empty if evolution_df is None else evolution_df[evolution_df["task"].astype(str) == task]
         onl = empty if online_df is None else online_df[online_df["task"].astype(str) == task]
         _plot_evolution(left, evo)
-        _plot_online(right, onl, paper.FIGURE1_EPISODES.get(task))
+        task_labels = {a: label for (t, a), label in labels.items() if t == task}
+        _plot_online(right, onl, paper.FIGURE1_EPISODES.get(task), task_labels)
         left.set_title(f"{paper.task_label(task)}: evolution", fontsize=9)
         right.set_title(f"{paper.task_label(task)}: online", fontsize=9)
-        if row == 0 and not onl.empty:
+        if not onl.empty and task_labels != shown:  # a legend where the labels change (a task's own budget)
             right.legend(fontsize=7, loc="lower right", framealpha=0.9)
+            shown = task_labels
     return save_figure(fig, path)
 
 

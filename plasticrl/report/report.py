@@ -38,6 +38,7 @@ from .. import paper
 from . import figures
 from .tables import (
     categorise,
+    generation_labels,
     format_number,
     format_p,
     format_spread,
@@ -209,17 +210,22 @@ def task_summaries(long: pd.DataFrame, tests: pd.DataFrame | None = None, tolera
     return paragraphs
 
 
-def _runs_table(online_df: pd.DataFrame) -> pd.DataFrame:
-    """Trials and episodes per trial for every (task, agent)."""
+def _runs_table(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Runs, trials per run and episodes per trial for every (task, agent); a trial is one (seed, run, trial). The
+    evolved rule's label names the generations that ran, as in Table 2."""
     df = categorise(online_df)
-    per_trial = df.groupby(["task", "agent", "trial"], observed=True)["episode"].size()
-    grouped = per_trial.groupby(level=["task", "agent"], observed=True)
-    out = pd.DataFrame({"trials": grouped.size(), "episodes per trial": grouped.max()}).reset_index()
+    runs = [c for c in ("seed", "run") if c in df.columns]
+    per_trial = df.groupby(["task", "agent", *runs, "trial"], observed=True)["episode"].size()
+    per_run = per_trial.groupby(level=["task", "agent", *runs], observed=True).agg(["size", "max"])
+    grouped = per_run.groupby(level=["task", "agent"], observed=True)
+    out = pd.DataFrame({"runs": grouped.size(), "trials": grouped["size"].max(), "episodes": grouped["max"].max()}).reset_index()
+    labels = generation_labels(online_df, evolution_df)
     return pd.DataFrame({
         "task": [paper.task_label(t) for t in out["task"].astype(str)],
-        "agent": [paper.agent_label(a) for a in out["agent"].astype(str)],
-        "trials": out["trials"].astype(int).to_numpy(),
-        "episodes per trial": out["episodes per trial"].astype(int).to_numpy(),
+        "agent": [labels.get((t, a), paper.agent_label(a)) for t, a in zip(out["task"].astype(str), out["agent"].astype(str))],
+        "runs": out["runs"].astype(int).to_numpy(),
+        "trials per run": out["trials"].astype(int).to_numpy(),
+        "episodes per trial": out["episodes"].astype(int).to_numpy(),
     })
 
 
@@ -320,7 +326,7 @@ def write_report(
         lines.append(f"- total wall time: {_duration(flat['wall_s'])}")
     lines.append("")
     if has_online:
-        lines += ["Online evaluation runs:", "", to_markdown(_runs_table(online_df))]
+        lines += ["Online evaluation runs:", "", to_markdown(_runs_table(online_df, evolution_df))]
     if evolution_df is not None and not evolution_df.empty:
         lines += ["Evolution runs (wall time is the sum of per-generation `wall_s`):", "",
                   to_markdown(_evolution_time(evolution_df))]

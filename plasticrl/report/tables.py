@@ -139,6 +139,17 @@ def _generation_label(agent: str, gens: list[int]) -> str:
     return f"Rule (Gen {lo})" if lo == hi else f"Rule (Gen {lo}-{hi})"
 
 
+def generation_labels(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None) -> dict[tuple[str, str], str]:
+    """(task, agent) -> the agent's label, the evolved rule's naming the generations its runs actually reached
+    ("Rule (Gen 30)" for the quick budget; the paper's "Rule (Gen 100)" only when 100 were run)."""
+    gens = generations_reached(evolution_df)
+    out = {}
+    for (task, agent), g in online_df.groupby([_labels(online_df, "task"), _labels(online_df, "agent")], observed=True):
+        run_gens = [gens.get((task, str(r))) for r in g["run"].astype(str).unique()] if "run" in g.columns else []
+        out[(task, agent)] = _generation_label(agent, [] if None in run_gens else run_gens)
+    return out
+
+
 def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = None, *, last: int | None = None) -> pd.DataFrame:
     """Table 2 over runs, one row per (task, agent): the median, min and max over runs (seeds) of each
     run's Table 2 value (:func:`plasticrl.stats.run_values`), beside the paper's.
@@ -148,7 +159,7 @@ def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = Non
     ``min``, ``max``, ``paper`` and ``gap`` (``(median - paper) / |paper|``: positive is above the paper).
     """
     values = run_values(online_df, last)
-    gens = generations_reached(evolution_df)
+    labels = generation_labels(online_df, evolution_df)
     rows = []
     tasks = ordered(values["task"].astype(str).unique(), paper.TASKS)
     agents = ordered(values["agent"].astype(str).unique(), paper.AGENTS + paper.EXTRA_AGENTS)
@@ -159,10 +170,8 @@ def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = Non
                 continue
             med, lo, hi = spread(sel["value"])
             ref = paper.table2_value(task, agent)
-            run_gens = [gens.get((task, str(r))) for r in sel["run"].astype(str)] if "run" in sel.columns else []
-            run_gens = [] if None in run_gens else run_gens
             rows.append({
-                "task": task, "agent": agent, "label": _generation_label(agent, run_gens),
+                "task": task, "agent": agent, "label": labels.get((task, agent), paper.agent_label(agent)),
                 "window": int(last if last is not None else paper.last_episodes(task)), "runs": int(len(sel)),
                 "median": med, "min": lo, "max": hi, "paper": ref,
                 "gap": (med - ref) / abs(ref) if ref and not math.isnan(ref) else math.nan,

@@ -45,3 +45,4 @@ $PL +experiment=study seed=4 task=acrobot +reading=input_major,output_major,bias
 # 7. session 6 (issue 20): cart pole and NS mountain car at the paper's scale (10 x 100, cap 100,000 / 5 x 350),
 #    evolution.target at cart pole's cap; two queues of one thread each, niced, one cell after another
 $PL +experiment=study task=cart_pole +reading=onehot3 seed=0 threads=1
+$PL +experiment=study task=cart_pole +reading=default seed=0 threads=1   # the uniform default; in cells.csv as input_major, the study's name for it (same config, same run id)

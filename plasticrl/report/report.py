@@ -432,6 +432,7 @@ def _run_config(table: Path, stop: Path) -> dict:
     folder, up to ``stop``, read as YAML data (never code); ``{}`` if none."""
     import yaml
 
+    table, stop = Path(table).resolve(), Path(stop).resolve()
     for folder in [table.parent, *table.parent.parents]:
         cfg = folder / ".hydra" / "config.yaml"
         if cfg.is_file():

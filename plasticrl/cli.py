@@ -15,24 +15,57 @@ Own configs: ``plasticrl --config-dir my_conf task=my_task`` adds the config gro
 (``my_conf/task/my_task.yaml``, ``my_conf/optimizer/...``) to the package's own.
 """
 
+import os
 import re
 import shlex
+import signal
 import sys
 from pathlib import Path
 
-import hydra
+
+def _starting(signum, frame):  # SIGTERM / SIGINT while the modules below load (seconds): nothing is written yet
+    os.write(2, (f"plasticrl: interrupted by {signal.Signals(signum).name} while starting; nothing was written; "
+                 f"run again: {shlex.join(['plasticrl', *sys.argv[1:]])}\n").encode())
+    os._exit(128 + signum)
+
+
+#: The console script (``plasticrl ...``): its signals say one line while the modules load; any other importer
+#: (pytest, a notebook) keeps its own handlers.
+_EARLY = {s: signal.signal(s, _starting) for s in (signal.SIGTERM, signal.SIGINT)} if Path(sys.argv[0]).name == "plasticrl" else {}
+
+import hydra  # noqa: E402
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from .config import CONF_DIR, GROUPS, options
-from .errors import EXIT_WRITE, ConfigError, WriteError
+from .config import CONF_DIR, GROUPS, SPECIALISING, options
+from .errors import EXIT_UNAVAILABLE, EXIT_WRITE, ClusterLost, ConfigError, WriteError
 from .faults import Interrupted, interruptible
 from .lock import check_free
 
 
+def say(message: str) -> None:
+    """Print ``plasticrl: error: <message>`` on a line of its own (after any unfinished progress line)."""
+    from .progress import end_line
+
+    end_line()
+    print(f"plasticrl: error: {message}", file=sys.stderr, flush=True)
+
+
+def exit_now(status: int) -> "NoReturn":  # noqa: F821
+    """Exit with ``status`` at once, once output and logs are flushed: everything the run keeps is on disk
+    already (atomic renames), and the interpreter's own teardown (collecting numba's and Hydra's objects) can
+    take minutes on a loaded machine; a lost Ray head would make Ray's exit handlers wait on it, too."""
+    import logging
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    os._exit(status)
+
+
 def fail(message: str) -> "NoReturn":  # noqa: F821
-    print(f"plasticrl: error: {message}", file=sys.stderr)
+    say(message)
     sys.exit(2)
 
 
@@ -106,7 +139,7 @@ def precheck(argv: list[str]) -> None:
     for o in overrides:
         key, _, value = o.partition("=")
         key = key.lstrip("+~")
-        if key in GROUPS:
+        if key in GROUPS + SPECIALISING:
             allowed = options(key, config_dir)
             for v in value.split(","):
                 if v and v not in allowed:
@@ -146,12 +179,59 @@ def precheck(argv: list[str]) -> None:
             fail(f"hydra.sweep.subdir: sweep jobs {' '.join(dirs[run_dir])} and {' '.join(job)} would both write {run_dir}; "
                  f"give every job its own directory (a subdir naming each swept key)")
         dirs[run_dir] = job
+        node_not_value(job, cfg, hydra_overrides, config_dir, where)
         try:
             prepare(cfg)
             check_free(run_dir)
             check_writable(run_dir)
         except ConfigError as err:
             fail(where + str(err))
+
+
+def _choices_only(job: list[str]) -> tuple[str, ...]:
+    """The overrides of ``job`` that may change the config's shape: group choices, additions, deletions."""
+    def shaping(o: str) -> bool:
+        key = o.partition("=")[0]
+        group = "/" in key or "@" in key or key.lstrip("+~") in GROUPS + SPECIALISING
+        return group or o.startswith("~") or (o.startswith("+") and not o.startswith("++"))  # ++k=v sets k as k=v does
+    return tuple(o for o in job if shaping(o))
+
+
+def node_not_value(job: list[str], cfg, hydra_overrides: list[str], config_dir: str | None, where: str) -> None:
+    """Fail when a plain ``key=value`` of ``job`` replaced a node of keys (``policy=-1``,
+    ``task.physics=5``) by a value: the job's config would lack every key of that node."""
+    from omegaconf import OmegaConf
+
+    plain = [o for o in job if o not in _choices_only(job) and "=" in o]
+    if not plain:
+        return
+    shape = _shape(_choices_only(job), tuple(hydra_overrides), config_dir)
+    if shape is None:
+        return
+    for o in plain:
+        key = o.partition("=")[0].lstrip("+")
+        node = OmegaConf.select(shape, key, default=None, throw_on_missing=False)
+        if isinstance(node, DictConfig) and not isinstance(OmegaConf.select(cfg, key, default=None), DictConfig):
+            fail(f"{where}{key}: a node of keys ({', '.join(map(str, node.keys()))}), not a value; "
+                 f"set one of them: {key}.<key>=<value>")
+
+
+_SHAPES: dict = {}
+
+
+def _shape(choices: tuple[str, ...], hydra_overrides: tuple[str, ...], config_dir: str | None):
+    """The config composed from the group choices alone (its nodes are what plain overrides may set); None
+    where that does not compose."""
+    key = (choices, hydra_overrides, config_dir)
+    if key not in _SHAPES:
+        _SHAPES[key] = None
+        for job in (list(choices), [c for c in choices if not c.startswith("~")]):  # a deletion may need a key the job adds
+            try:
+                _SHAPES[key] = compose_with_dir(job, list(hydra_overrides), config_dir, False)[0]
+                break
+            except Exception:  # the job itself composed; only the nodes it sets are looked up here
+                continue
+    return _SHAPES[key]
 
 
 def hydra_error(err: Exception, overrides: list[str]) -> str:
@@ -274,18 +354,21 @@ def _app(cfg: DictConfig) -> None:
             except OSError:  # a full disk loses the mark (and main's list then counts the job as finished)
                 pass
         raise
+    except ClusterLost as err:  # the sweep cannot go on either; Ray's exit handlers would wait on the lost head
+        say(str(err))
+        exit_now(EXIT_UNAVAILABLE)
     except (ConfigError, OSError) as err:  # a bad setting or file found while running; a refused write
         status = EXIT_WRITE if isinstance(err, OSError) else 2
         message = str(err) if isinstance(err, ConfigError | WriteError) else \
             f"{err.filename or out}: {err.strerror or type(err).__name__}"
         if not multirun:
-            print(f"plasticrl: error: {message}", file=sys.stderr)
+            say(message)
             sys.exit(status)
         try:
             (out / FAILED).write_text(message + "\n")  # the sweep goes on; SweepSummary lists it
         except OSError:
             pass
-        print(f"plasticrl: error: {message}", file=sys.stderr)
+        say(message)
         return
     _log(result.lines)
 
@@ -318,9 +401,18 @@ def interrupted_lines(sig: Interrupted, argv: list[str]) -> list[str]:
     if root is None:
         return [head + f"{kept}; resume with: {command}"]
     jobs = sorted(p.parent.parent for p in Path(root).rglob(".hydra/overrides.yaml"))
-    done = [j for j in jobs if not (j / FAILED).exists() and not (j / INTERRUPTED).exists()]
+    done, busy = [], []
+    for j in jobs:
+        if (j / FAILED).exists() or (j / INTERRUPTED).exists():
+            continue
+        try:
+            check_free(j)
+            done.append(j)
+        except ConfigError:  # another process (another command on the same sweep folder) runs it now
+            busy.append(j)
     lines = [head + f"the sweep launched no further job; {len(done)} job(s) of {root} finished; resume with: {command}"]
-    return lines + [f"  finished: {j.relative_to(root)}" for j in done]
+    return lines + [f"  finished: {j.relative_to(root)}" for j in done] + \
+        [f"  running in another process: {j.relative_to(root)}" for j in busy]
 
 
 def main() -> None:
@@ -330,11 +422,17 @@ def main() -> None:
             precheck(argv)
             _app()
         except Interrupted as sig:
+            from .progress import end_line
+
+            end_line()
             print("\n".join(interrupted_lines(sig, argv)), file=sys.stderr)
-            sys.exit(sig.status)
+            exit_now(sig.status)
     if SweepSummary.failed:
         sys.exit(1)
 
+
+for _sig, _old in _EARLY.items():  # main() installs its own (faults.interruptible)
+    signal.signal(_sig, _old)
 
 if __name__ == "__main__":
     main()

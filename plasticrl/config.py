@@ -16,6 +16,8 @@ from .errors import ConfigError
 
 CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 GROUPS = ("task", "agent", "optimizer", "rule", "experiment", "reading")
+#: Groups chosen by the task's name in the defaults list (``sarsa: ${task}``); a command line may name one too.
+SPECIALISING = ("sarsa", "reproduction")
 
 
 

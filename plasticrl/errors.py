@@ -12,6 +12,8 @@ file is written to a temporary name and renamed into place (:func:`plasticrl.io.
 
 #: The exit status of a write the disk refused (sysexits.h's EX_IOERR).
 EXIT_WRITE = 74
+#: The exit status of a lost Ray cluster (sysexits.h's EX_UNAVAILABLE).
+EXIT_UNAVAILABLE = 69
 
 
 class ConfigError(ValueError):
@@ -20,6 +22,12 @@ class ConfigError(ValueError):
     def __init__(self, key: str, message: str):
         self.key = key
         super().__init__(f"{key}: {message}")
+
+
+class ClusterLost(ConfigError):
+    """The Ray cluster's head stopped answering mid-generation: the command prints one line and exits with
+    status 69 (``EX_UNAVAILABLE``) at once, before Ray's client would end the process itself; the checkpoint
+    keeps the last finished generation."""
 
 
 class WriteError(OSError):

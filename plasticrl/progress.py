@@ -5,6 +5,18 @@ import sys
 import time
 
 
+_OPEN = [False]  # a progress line is on stderr without its newline
+
+
+def end_line() -> None:
+    """End an unfinished progress line, so that what is printed next starts a line of its own."""
+    if _OPEN[0]:
+        sys.stderr.write("\n")
+        sys.stderr.flush()
+        _OPEN[0] = not end
+        _OPEN[0] = False
+
+
 class Progress:
     """``update(done)`` redraws ``what done/total  elapsed  ETA`` at most once a second (silent unless enabled)."""
 
@@ -22,3 +34,4 @@ class Progress:
         end = "\n" if done >= self.total else ""
         sys.stderr.write(f"\r{self.what} {done}/{self.total}  {el:7.1f} s  ETA {eta:7.1f} s  {extra}".rstrip() + " " * 4 + end)
         sys.stderr.flush()
+        _OPEN[0] = not end

@@ -1,6 +1,8 @@
 """Shared fixtures: composed configs and built tasks."""
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -45,3 +47,12 @@ def cli_env():
     env = dict(os.environ)
     env["PYTHONUNBUFFERED"] = "1"
     return env
+
+
+#: The ``plasticrl`` command as a subprocess (the installed entry point's code, whatever the venv's bin).
+CLI = [sys.executable, "-c", "from plasticrl.cli import main; main()"]
+
+
+def plasticrl(*args, env=None, timeout=3600):
+    """Run the command line; its ``CompletedProcess`` (text stdout and stderr)."""
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, env=env, timeout=timeout)

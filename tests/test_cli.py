@@ -8,12 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from .conftest import plasticrl
+
 TINY = ["evaluation.trials=3", "evaluation.episodes=4", "evaluation.progress=false"]
-
-
-def plasticrl(*args, env=None):
-    cmd = [sys.executable, "-c", "from plasticrl.cli import main; main()", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=3600)
 
 
 def test_rule_run_writes_online_parquet_same_for_1_and_2_threads(tmp_path, cli_env):

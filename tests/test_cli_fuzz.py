@@ -20,7 +20,7 @@ from omegaconf import DictConfig, ListConfig
 from plasticrl.cli import precheck
 from plasticrl.config import compose, options
 
-from .test_cli import plasticrl
+from .conftest import plasticrl
 
 
 def _keys(node, prefix=""):
@@ -97,13 +97,17 @@ def test_hostile_command_lines_more(argv):
 KNOWN = [
     (["task.physics.n_actions=scalar"], "task.physics.n_actions: must be an integer >= 2, got 'scalar'"),
     (["task.max_steps=nan"], "task.max_steps: must be an integer >= 1, got nan"),
-    (["task.physics=5"], "task.physics: must be a mapping of keys, got 5"),
+    (["task.physics=5"], "task.physics: a node of keys (force, gravity, "),
+    (["policy=-1"], "policy: a node of keys (init_weight, argmax, "),  # found by the fuzz (was a traceback)
+    (["++task.physics.mass_cart=-1", "~task.physics.mass_cart", "task=cart_pole"], "task.physics.mass_cart: is required"),
+    (["++policy=-1"], "policy: a node of keys (init_weight, argmax, "),  # found by the fuzz (was a traceback)
+    (["sarsa=-1"], "sarsa: unknown choice '-1'; allowed: acrobot, "),  # found by the fuzz (was keyed 'command line')
     (["policy.init_weight=abc"], "policy.init_weight: must be a finite number, got 'abc'"),
     (["seed=["], "seed: no viable alternative at input '['"),
     (["evaluation.trails=3"], "evaluation.trails: no such key; the keys of evaluation: trials, episodes, last"),
     (["task.fitness.last=${oops}"], "task.fitness.last: Interpolation key 'oops' not found"),
     (["agent=rule", "agent.weights=/etc/passwd"], "agent.weights: '/etc/passwd' is not a rule file"),
-    (["reproduction=${oops}"], "reproduction: Error resolving interpolation '${oops}'"),  # found by the fuzz
+    (["reproduction=${oops}"], "reproduction: unknown choice '${oops}'; allowed: acrobot, "),  # found by the fuzz
 ]
 
 

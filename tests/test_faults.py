@@ -15,18 +15,13 @@ import pytest
 from plasticrl.io import load_checkpoint
 from plasticrl.lock import LOCK, LockError, acquire, check_free, release
 
+from .conftest import CLI, plasticrl
+
 TINY = ["evaluation.trials=3", "evaluation.episodes=4", "evaluation.progress=false", "threads=1"]
 #: long enough that a signal sent after the first checkpoint lands in training (300 generations)
 LONG = ["task=mountain_car", "evolution.trials=1", "evolution.generations=300", "optimizer.population=8", *TINY]
-CMD = [sys.executable, "-c", "from plasticrl.cli import main; main()"]
-
-
-def plasticrl(*args, env=None):
-    return subprocess.run([*CMD, *args], capture_output=True, text=True, env=env, timeout=3600)
-
-
 def start(*args, env=None):
-    return subprocess.Popen([*CMD, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    return subprocess.Popen([*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
 def wait_for(path, proc, deadline_s=600):
@@ -121,6 +116,27 @@ def test_a_signal_in_a_sweep_stops_launching_and_lists_what_finished(tmp_path, c
     assert lines[1:] == ["  finished: g2"]
     assert (sweep / "g2" / "online.parquet").exists() and (sweep / "g300" / "INTERRUPTED.txt").exists()
     assert not (sweep / "g3").exists()  # never launched
+
+
+def test_a_sweep_job_another_process_runs_is_listed_as_running_not_finished(tmp_path):
+    """Two commands on one sweep folder (``make study`` cells started side by side): the interrupted one must
+    not list the other's job, still training, as finished."""
+    from plasticrl.cli import RUNNING, interrupted_lines
+    from plasticrl.faults import Interrupted
+
+    for job in ("a", "b", "c"):
+        (tmp_path / job / ".hydra").mkdir(parents=True)
+        (tmp_path / job / ".hydra" / "overrides.yaml").write_text("[]\n")
+    (tmp_path / "c" / "INTERRUPTED.txt").write_text("SIGTERM\n")
+    fd = acquire(tmp_path / "b")
+    try:
+        RUNNING.update(last=tmp_path / "c", root=tmp_path)
+        lines = interrupted_lines(Interrupted(signal.SIGTERM), ["-m", "seed=0,1,2"])
+    finally:
+        release(tmp_path / "b", fd)
+        RUNNING.clear()
+    assert "1 job(s) of" in lines[0], lines
+    assert lines[1:] == ["  finished: a", "  running in another process: b"]
 
 
 def test_a_second_writer_is_refused_at_once_naming_the_holder(tmp_path, cli_env):

@@ -1,8 +1,6 @@
 """Transfer matrix and multi-task rules: the normalisation, the matrix, both experiments end to end, bad input."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
@@ -17,15 +15,12 @@ from plasticrl.normalise import bounds, denormalise, normalise
 from plasticrl.paper import TABLE4
 from plasticrl.report.general import comparison, pivot
 
+from .conftest import plasticrl
+
 QUIET = ["evaluation.progress=false"]
 TINY_TEST = ["evaluation.trials=2", "evaluation.episodes=3", *QUIET]
 TINY_TRAIN = ["evolution.trials=1", "evolution.generations=2", "optimizer.population=8", "general.train_max_steps=500",
               "general.test_max_steps=500"]
-
-
-def plasticrl(*args, env=None):
-    cmd = [sys.executable, "-c", "from plasticrl.cli import main; main()", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
 
 
 # --------------------------------------------------------------------------- normalisation, by hand

@@ -121,3 +121,41 @@ def test_a_worker_killed_mid_generation_is_retried_and_the_generation_equals_the
     np.testing.assert_array_equal(got["f"], local(X))
     print(f"killed worker {killed[0]} mid-generation; the generation completed equal to the local backend")
     ray.shutdown()
+
+
+def test_a_lost_head_is_one_line_and_the_rerun_resumes_to_the_tables_of_an_uninterrupted_run(cluster, tmp_path, cli_env):
+    """The head's GCS killed (-9) mid-training: exit 69 with one line within seconds (not Ray's own exit 1 a
+    minute later, with its log lines), the checkpoint intact; the rerun (here on the local backend: the backend
+    does not shape the numbers) ends with the tables of an uninterrupted run."""
+    import pandas as pd
+
+    from .conftest import CLI, plasticrl
+
+    address, temp, _ = cluster
+    run = tmp_path / "run"
+    small = ["task=acrobot", "evolution.trials=1", "evolution.generations=6", "task.fitness.trials=2",
+             "task.fitness.episodes=5", "evaluation.trials=2", "evaluation.episodes=5", "threads=1", "evaluation.progress=false"]
+    env = {**cli_env, "RAY_TMPDIR": temp, "RAY_USAGE_STATS_ENABLED": "0"}
+    proc = subprocess.Popen([*CLI, *small, "evaluation.backend=ray", f"ray.address={address}",
+                             f"hydra.run.dir={run}"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while not (run / "checkpoint.npz").exists() and proc.poll() is None:
+        time.sleep(0.2)
+    assert proc.poll() is None, proc.communicate()
+    gcs = [p for p, (_, cmd) in _procs().items() if temp in cmd and "gcs_server" in cmd.split(" ")[0]]
+    assert gcs
+    for pid in gcs:
+        os.kill(pid, signal.SIGKILL)
+    t0 = time.monotonic()
+    _, err = proc.communicate(timeout=120)
+    waited = time.monotonic() - t0
+    assert proc.returncode == 69, err
+    assert err.strip().splitlines()[-1].startswith("plasticrl: error: ray.address: lost the Ray cluster's head"), err
+    assert "Traceback" not in err and waited < 40, (waited, err)
+    assert (run / "checkpoint.npz").exists() and not (run / "evolution.parquet").exists()
+    for where in (run, tmp_path / "whole"):
+        res = plasticrl(*small, f"hydra.run.dir={where}", env=cli_env)
+        assert res.returncode == 0, res.stderr
+    a, b = (pd.read_parquet(d / "evolution.parquet").drop(columns="wall_s") for d in (run, tmp_path / "whole"))
+    pd.testing.assert_frame_equal(a, b)
+    pd.testing.assert_frame_equal(pd.read_parquet(run / "online.parquet"), pd.read_parquet(tmp_path / "whole" / "online.parquet"))
+    print(f"head lost: exit 69 after {waited:.1f} s, one line; the rerun resumed to the uninterrupted run's tables")

@@ -8,8 +8,7 @@ import pytest
 
 from plasticrl.paper import TABLE2
 
-from .conftest import compose_cfg
-from .test_cli import plasticrl
+from .conftest import compose_cfg, plasticrl
 
 TINY = ["evolution.generations=2", "evolution.trials=1", "evaluation.trials=2", "evaluation.episodes=12",
         "optimizer.population=8", "agent.table1.trials=1", "agent.table1.episodes=3",

@@ -32,7 +32,9 @@ that is not our checkpoint, is refused with a one-line error and never executed.
 
 import hashlib
 import json
+import os
 import shutil
+import socket
 import time
 from pathlib import Path
 
@@ -42,7 +44,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from ..config import config_int
 from ..envs import Task
-from ..errors import ConfigError, require
+from ..errors import ClusterLost, ConfigError, require
 from ..io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
 from ..optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
 from ..progress import Progress
@@ -95,11 +97,14 @@ class RayBackend:
     A chunk whose worker process dies is run again (``max_retries``): a chunk's numbers depend only on
     its rules and stream numbers, so the retried generation equals the local backend's. Chunks that still
     fail after the retries, and a ``ray.init`` that raises, are a one-line error (:class:`ConfigError` of
-    ``ray.address``). Not handled: Ray's own client waits on an unreachable address, retrying with its own
-    log lines, and ends the process (exit 1) a minute after losing the head; the checkpoint stays intact.
+    ``ray.address``). A lost head: while a generation runs, the head's GCS port is probed every second;
+    after ``HEAD_GRACE`` seconds of refused connections the generation is dropped with
+    :class:`ClusterLost` (one line, exit 69), well before Ray's client would end the process itself
+    (after 60 s, exit 1, with its own log lines). The checkpoint keeps the last finished generation.
     """
 
     RETRIES = 3
+    HEAD_GRACE = 5.0  # seconds of a refused head port before the cluster counts as lost
 
     def __init__(self, sim: Simulator, address, chunks):
         try:
@@ -108,11 +113,17 @@ class RayBackend:
             raise ConfigError("evaluation.backend", "'ray' needs the ray package: pip install 'plasticrl[ray]'") from None
         self.ray, self.address = ray, address
         if not ray.is_initialized():
+            # the driver's own C++ log lines (e.g. 'Failed to push error to driver' once the head is gone) would
+            # break the one-line errors; errors reach us as exceptions. RAY_BACKEND_LOG_LEVEL=error shows them again.
+            os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "fatal")
+            check_address(address)
             try:
                 ray.init(address=address, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
             except Exception as err:  # no cluster there, or not a Ray address
                 raise ConfigError("ray.address", f"cannot join a Ray cluster at {address!r} ({type(err).__name__}); start one "
                                                  f"(ray start --head) or set ray.address=null for a local one") from None
+        host, _, port = str(ray.get_runtime_context().gcs_address).rpartition(":")
+        self.head = (host, int(port))
         self.chunks = int(chunks or max(1, int(ray.cluster_resources().get("CPU", 1))))
         self.sim_ref = ray.put(sim)
         self.remote = ray.remote(max_retries=self.RETRIES)(_ray_chunk)
@@ -122,10 +133,24 @@ class RayBackend:
         b = np.linspace(0, n, min(self.chunks, n) + 1).astype(int)
         return [(int(x), int(y)) for x, y in zip(b[:-1], b[1:]) if y > x]
 
+
     def _get(self, refs):
+        lost_since, pending = None, list(refs)
         try:
+            while pending:
+                _, pending = self.ray.wait(pending, num_returns=len(pending), timeout=1.0)
+                if not pending:
+                    break
+                if _answers(self.head):
+                    lost_since = None
+                    continue
+                lost_since = lost_since or time.monotonic()
+                if time.monotonic() - lost_since >= self.HEAD_GRACE:
+                    raise ClusterLost("ray.address", f"lost the Ray cluster's head at {self.head[0]}:{self.head[1]} mid-generation; "
+                                                     f"the checkpoint keeps the last finished generation: start the cluster "
+                                                     f"again and rerun the same command to resume")
             return self.ray.get(refs)
-        except self.ray.exceptions.RayError as err:  # workers lost past the retries, a lost node or head
+        except self.ray.exceptions.RayError as err:  # workers lost past the retries, a lost node
             raise ConfigError("ray.address", f"the Ray cluster at {self.address!r} failed mid-generation ({type(err).__name__}); "
                                              f"the checkpoint keeps the last finished generation: rerun to resume") from None
 
@@ -137,6 +162,24 @@ class RayBackend:
         parts = self._get([self.remote_expected.remote(self.sim_ref, X[a:b], n_episodes, seed, a, max_branches, fallback_trials)
                            for a, b in self._bounds(X.shape[0])])
         return tuple(np.concatenate([p[f] for p in parts], axis=0) for f in range(3))
+
+
+def check_address(address) -> None:
+    """Refuse a ``host:port`` where nothing listens (checked at the precheck, before anything is written): Ray's
+    client would retry it for ever, deaf to SIGTERM. ``null`` and ``auto`` are Ray's to resolve."""
+    host, _, port = str(address or "").removeprefix("ray://").rpartition(":")
+    if host and port.isdigit() and not _answers((host, int(port))):
+        raise ConfigError("ray.address", f"nothing answers at {address!r}; start a cluster there (ray start --head "
+                                         f"--port={port}) or set ray.address=null for a local one")
+
+
+def _answers(where: tuple[str, int]) -> bool:
+    """Whether a TCP connection to ``(host, port)`` opens within a second (a Ray head's GCS port)."""
+    try:
+        with socket.create_connection(where, timeout=1.0):
+            return True
+    except OSError:
+        return False
 
 
 def _ray_chunk(sim, X, n_trials, n_episodes, seed, first_rule):
@@ -279,6 +322,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     f_cap = config_int(cfg, "task.fitness.max_branches") if f_mode == "expected" else 64
     make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
+    if cfg.evaluation.backend == "ray":
+        check_address(OmegaConf.select(cfg, "ray.address"))
     seed = int(cfg.seed)
     target = OmegaConf.select(cfg, "evolution.target", default=None)
     require(target is None or (isinstance(target, (int, float)) and not isinstance(target, bool) and np.isfinite(target)),

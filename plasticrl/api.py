@@ -81,6 +81,10 @@ def make_task(name: str, observability: str = "partial", **overrides) -> Task:
     ``cart_pole``) as the kernels see it; ``overrides`` are keys of the task config
     (``max_steps=500``, ``physics__n_actions=2``)."""
     cfg = compose_job([f"task={name}"], **{f"task__{k}": v for k, v in overrides.items()})
+    if name == "gym":
+        from .gym_task import build_gym_task
+
+        return build_gym_task(cfg.task)
     return build_task(cfg.task, observability)
 
 
@@ -120,7 +124,9 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
     from .io import load_rule
 
     cfg = compose_job([f"task={task}"] + override_strings(**overrides))
-    tk = build_task(cfg.task, str(cfg.observability))
+    from .experiment import make_any_task
+
+    tk = make_any_task(cfg)
     rule = rule_settings(cfg)
     if isinstance(weights, (str, Path)):
         w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(weights), rule.form, rule.window)

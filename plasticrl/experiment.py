@@ -37,12 +37,23 @@ def prepare(cfg: DictConfig) -> Job:
         require(agent in AGENTS, "agent", f"must be one of {list(AGENTS)}, got {agent!r}")
         if cfg.threads is not None:
             config_int(cfg, "threads")
-        task = build_task(cfg.task, str(cfg.observability))
+        task = make_any_task(cfg)
         return import_module(AGENTS[agent]).prepare(cfg, task)
     except (ConfigAttributeError, ConfigKeyError) as err:  # a node deleted (~key) or replaced by a scalar
         key = err.full_key or "config"
         raise ConfigError(key, f"is required (it was deleted, or the node holding it was replaced by a value): "
                                f"{str(err).splitlines()[0]}") from None
+
+
+def make_any_task(cfg: DictConfig):
+    """``cfg.task`` as a task: one of our families (:func:`~plasticrl.envs.build_task`), or a gymnasium env
+    (``task=gym``: :func:`~plasticrl.gym_task.build_gym_task`, after the checks of the rest of the job)."""
+    from .gym_task import build_gym_task, check_gym_job, is_gym_task
+
+    if is_gym_task(cfg.task):
+        check_gym_job(cfg)
+        return build_gym_task(cfg.task)
+    return build_task(cfg.task, str(cfg.observability))
 
 
 def set_threads(cfg: DictConfig) -> None:

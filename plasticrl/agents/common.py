@@ -133,7 +133,12 @@ test_spec.__test__ = False
 
 def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None) -> Simulator:
     """The simulator of a job: ``cfg``'s rule and reading on ``task``, branch memoisation per
-    ``evaluation.memo``, the trial kernel per ``evaluation.kernel``."""
+    ``evaluation.memo``, the trial kernel per ``evaluation.kernel``; on a gymnasium task (``task=gym``) the
+    :class:`~plasticrl.gym_task.GymSimulator` (neither key is read there)."""
+    if getattr(task, "family", None) == "gym":
+        from ..gym_task import GymSimulator
+
+        return GymSimulator(task, rule or rule_settings(cfg))
     memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
     return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)))
 

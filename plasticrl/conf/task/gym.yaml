@@ -1,0 +1,13 @@
+# Any gymnasium environment with a Box observation and Discrete actions (docs/gym.md, docs/semantics.md):
+#   plasticrl task=gym task.id=CartPole-v1 task.observe=[0,2]
+#   plasticrl task=gym task.id=plasticrl/MountainCar-v0 +task.kwargs.observability=partial   (= task=mountain_car)
+name: ${.id}               # the task's name in the tables and the run directory
+family: gym
+id: null                   # the gymnasium id (required)
+kwargs: {}                 # passed to gymnasium.make: +task.kwargs.<key>=<value>
+observe: null              # observed components of the Box, e.g. [0, 2]; null: all of them
+scale: auto                # auto: components with finite bounds reaching outside [-1, 1] mapped onto [-1, 1], the others as they are; bounds: every finite one mapped; none
+max_steps: null            # the step cap of an episode (passed as max_episode_steps); null: the env's own time limit
+reward_scale: 1.0          # the rule sees the env's reward / reward_scale (returns sum the raw rewards)
+max_return: null           # the best possible return, if known: evolution.target's default (CartPole-v1: 500)
+fitness: {trials: 1, episodes: 10, last: 3, mode: sampled}   # Section 3.5's stationary-task fitness

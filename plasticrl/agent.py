@@ -179,17 +179,18 @@ def kernel_for(rule: RuleSettings):
     return agent_kernel(spec.form, spec.argmax, spec.pre_mode, spec.rule_reset, spec.output, spec.update)
 
 
-SCALES = ("auto", "bounds", "none")
+SCALES = ("bounds", "none")
+UNIT_TOL = 1e-12  # bounds this close to [-1, 1] are [-1, 1] already (our own envs' are, up to an ulp)
 
 
-def obs_scaling(space, observe=None, key: str = "task.observe", scale: str = "auto", scale_key: str = "task.scale"):
+def obs_scaling(space, observe=None, key: str = "task.observe", scale: str = "bounds", scale_key: str = "task.scale"):
     """``(obs_idx, center, half)`` of a ``Box`` observation space: component ``i`` is seen as
     ``(o_i - center_i) / half_i``, the fused kernel's ``observe``.
 
-    ``scale="auto"`` (default): a component whose bounds are both finite and reach outside [-1, 1] is mapped
-    onto [-1, 1] (``center = (high + low) / 2``, ``half = (high - low) / 2``); one already within [-1, 1] (our own
-    envs' scaled observations, sines and cosines), or with an infinite bound, is passed as it is (``center 0,
-    half 1``: exact). ``"bounds"``: every component with finite bounds is mapped onto [-1, 1]; ``"none"``: every
+    ``scale="bounds"`` (default): a component whose bounds are both finite is mapped onto [-1, 1]
+    (``center = (high + low) / 2``, ``half = (high - low) / 2``); one with an infinite bound, or whose bounds are
+    [-1, 1] already (within ``UNIT_TOL``: our own envs' scaled observations, whose bounds are +-1 up to an ulp),
+    is passed as it is (``center 0, half 1``: exact, where rescaling would move it by an ulp). ``"none"``: every
     component as it is. ``observe``: the observed components (default all), indices into the Box."""
     require(scale in SCALES, scale_key, f"must be one of {list(SCALES)}, got {scale!r}")
     low = np.asarray(space.low, dtype=np.float64).reshape(-1)
@@ -206,12 +207,11 @@ def obs_scaling(space, observe=None, key: str = "task.observe", scale: str = "au
         require(len(set(int(v) for v in vals)) == len(vals), key, f"repeats a component: {list(vals)}")
         idx = np.asarray([int(v) for v in vals], dtype=np.int64)
     finite = np.isfinite(low) & np.isfinite(high) & (high > low)
-    if scale == "auto":
-        finite &= (low < -1.0) | (high > 1.0)
-    elif scale == "none":
-        finite[:] = False
-    center = np.where(finite, (high + low) / 2.0, 0.0)
-    half = np.where(finite, (high - low) / 2.0, 1.0)
+    unit = (np.abs(low + 1.0) <= UNIT_TOL) & (np.abs(high - 1.0) <= UNIT_TOL)
+    mapped = finite & ~unit & (scale == "bounds")
+    lo, hi = np.where(mapped, low, -1.0), np.where(mapped, high, 1.0)
+    center = np.where(mapped, (hi + lo) / 2.0, 0.0)
+    half = np.where(mapped, (hi - lo) / 2.0, 1.0)
     return idx, np.ascontiguousarray(center), np.ascontiguousarray(half)
 
 
@@ -237,7 +237,7 @@ class PlasticAgent:
     ``weights``: the rule's weight vector (a saved rule's, Table 4's); ``observation_space`` a flat ``Box``,
     ``action_space`` a ``Discrete`` (gymnasium spaces); ``rule_settings``: :class:`~plasticrl.rule.RuleSettings`'
     fields (``form``, ``window``, ``state_reset``, ``order_major``, ``output``, ``update``, ...; defaults the
-    package's) plus ``observe`` (the observed components, default all), ``scale`` (``auto``, ``bounds``, ``none``:
+    package's) plus ``observe`` (the observed components, default all), ``scale`` (``bounds``, ``none``:
     :func:`obs_scaling`), ``reward_scale`` (the rule sees
     ``reward / reward_scale``), ``seed``, ``rule_index`` and ``trial`` (the tie-break stream is
     ``stream_seed(seed, rule_index, trial)``, as trial ``trial`` of rule ``rule_index`` in
@@ -254,7 +254,7 @@ class PlasticAgent:
     """
 
     def __init__(self, weights, observation_space, action_space, observe=None, reward_scale: float = 1.0, seed: int = 0,
-                 rule_index: int = 0, trial: int = 0, scale: str = "auto", **rule_settings):
+                 rule_index: int = 0, trial: int = 0, scale: str = "bounds", **rule_settings):
         self.rule = RuleSettings(**rule_settings)
         w = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
         require(w.shape == (1, self.rule.n_weights), "weights",

@@ -28,6 +28,10 @@ AGENTS = {
 
 def prepare(cfg: DictConfig) -> Job:
     """Validate ``cfg`` completely and return the job; raises :class:`ConfigError`."""
+    from .gym_task import check_gym_agent, is_gym_task
+
+    if is_gym_task(cfg.get("task")):  # before resolving: other agents' nodes (sarsa: ${task}) do not resolve on task=gym
+        check_gym_agent(OmegaConf.select(cfg, "agent.name"))
     try:
         OmegaConf.resolve(cfg)
     except Exception as err:  # omegaconf interpolation errors are multi-line; keep the first line

@@ -15,9 +15,9 @@ ones step.
 
 Semantics (docs/semantics.md, "Any gymnasium environment"):
 
-* observation: the components ``task.observe`` (default all); ``task.scale=auto`` maps a component whose Box
-  bounds are finite and reach outside [-1, 1] onto [-1, 1] and passes the others as they are (``bounds``: every
-  finite one mapped; ``none``: all as they are; :func:`plasticrl.agent.obs_scaling`);
+* observation: the components ``task.observe`` (default all); ``task.scale=bounds`` maps a component whose Box
+  bounds are finite onto [-1, 1] and passes the others as they are (so are bounds already [-1, 1]);
+  ``task.scale=none`` passes every component as it is (:func:`plasticrl.agent.obs_scaling`);
 * the reward fed to the rule: the env's reward of the step, divided by ``task.reward_scale``, at every step
   including an episode's last; returns sum the raw rewards;
 * episode end: ``terminated`` or ``truncated`` (the env's own time limit, which ``task.max_steps``
@@ -137,7 +137,7 @@ def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
     try:
         n_obs, n_actions, start = check_spaces(env.observation_space, env.action_space, "task.id")
         idx, center, half = obs_scaling(env.observation_space, _plain(cfg.get("observe")), "task.observe",
-                                         str(cfg.get("scale", "auto")), "task.scale")
+                                         str(cfg.get("scale", "bounds")), "task.scale")
         env_limit = env.spec.max_episode_steps if env.spec is not None else None
     finally:
         env.close()
@@ -147,13 +147,17 @@ def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
                    env_max_steps=env_limit, reward_scale=float(reward_scale))
 
 
+def check_gym_agent(agent) -> None:
+    """``agent`` must be one that runs on ``task=gym`` (:data:`GYM_AGENTS`)."""
+    require(str(agent) in GYM_AGENTS, "agent", f"agent={agent} does not run on task=gym (its kernels are our own tasks'); "
+                                               f"task=gym runs {' and '.join('agent=' + a for a in GYM_AGENTS)}")
+
+
 def check_gym_job(cfg) -> None:
     """What ``task=gym`` refuses of the rest of the config (one-line errors naming the key)."""
     from omegaconf import OmegaConf
 
-    agent = str(OmegaConf.select(cfg, "agent.name"))
-    require(agent in GYM_AGENTS, "agent", f"agent={agent} does not run on task=gym (its kernels are our own tasks'); "
-                                          f"task=gym runs {' and '.join('agent=' + a for a in GYM_AGENTS)}")
+    check_gym_agent(OmegaConf.select(cfg, "agent.name"))
     mode = OmegaConf.select(cfg, "task.fitness.mode", default="sampled")
     require(mode == "sampled", "task.fitness.mode",
             f"{mode!r} enumerates the tie-break branches, which assumes the tie-breaks are a trial's only randomness; a "

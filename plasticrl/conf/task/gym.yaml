@@ -6,7 +6,7 @@ family: gym
 id: null                   # the gymnasium id (required)
 kwargs: {}                 # passed to gymnasium.make: +task.kwargs.<key>=<value>
 observe: null              # observed components of the Box, e.g. [0, 2]; null: all of them
-scale: auto                # auto: components with finite bounds reaching outside [-1, 1] mapped onto [-1, 1], the others as they are; bounds: every finite one mapped; none
+scale: bounds              # bounds: each component with finite Box bounds mapped onto [-1, 1], the others as they are; none: all as they are
 max_steps: null            # the step cap of an episode (passed as max_episode_steps); null: the env's own time limit
 reward_scale: 1.0          # the rule sees the env's reward / reward_scale (returns sum the raw rewards)
 max_return: null           # the best possible return, if known: evolution.target's default (CartPole-v1: 500)

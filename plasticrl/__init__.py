@@ -6,6 +6,7 @@ The Python API (the CLI uses the same functions)::
     task = plasticrl.make_task("acrobot")                      # a Task (arrays for the kernels)
     run = plasticrl.evolve("acrobot", trials=1, generations=5)  # evolution table, rules, test table
     df = plasticrl.test_rule(run.rules["rule_final"], "acrobot", trials=5, episodes=100)
+    agent = plasticrl.PlasticAgent(run.rules["rule_final"], env.observation_space, env.action_space)  # one's own loop
 
 Importing the package also registers the gymnasium environments (``plasticrl/Acrobot-v0`` ...) when
 gymnasium is installed (:mod:`plasticrl.gym_envs`).
@@ -15,7 +16,7 @@ from . import kernel_cache as _kernel_cache
 from .kernel_cache import kernel_cache_dir
 
 __version__ = "0.1.0"
-__all__ = ["evolve", "kernel_cache_dir", "make_task", "test_rule", "__version__"]
+__all__ = ["PlasticAgent", "evolve", "kernel_cache_dir", "make_task", "test_rule", "__version__"]
 
 _kernel_cache.install()
 
@@ -27,6 +28,10 @@ def __getattr__(name):  # the API on first use: `import plasticrl` stays light
         from . import api
 
         return getattr(api, name)
+    if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.agent)
+        from .agent import PlasticAgent
+
+        return PlasticAgent
     raise AttributeError(f"module 'plasticrl' has no attribute {name!r}")
 
 

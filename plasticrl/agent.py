@@ -16,8 +16,8 @@ which :func:`plasticrl.simulate._trial` calls them, cut in two at ``env_step``:
 * *act*: ``net, o_t = policy(W, u)``; ``a_t = argmax`` (the ``q``-th tie of the trial: ``script[q]`` or a
   draw from the trial's stream, logged); the output layer replaces ``o_t``;
 * *learn* (the env returned ``r_{t+1}, s_{t+1}``): ``un = [obs(s_{t+1}), 1, o_t]``; pre; the rule sweeps
-  every synapse with ``r_{t+1} / reward_scale``; if the episode ended there ``o_{t-1} := o_t`` (carried to
-  the next episode unless reset), else ``u := un``.
+  every synapse with ``r_{t+1} / reward_scale``; unless the episode ended there, ``u := un``;
+* *end*: the episode ended: ``o_{t-1} := o_t`` (carried to the next episode unless reset).
 
 So a trial stepped here draws the same ties in the same order and makes the same floating-point
 operations as the fused kernel: on our own envs the returns, steps, final weights and tie logs are
@@ -92,8 +92,8 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
 
     ``kernel(rows, cols, init_reset_policy, obs_idx, obs_center, obs_half, reward_scale, W_rules, job_row, S,
     live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, logs, actions)`` advances each trial
-    ``j = live[q]``: with ``learn[j]``, the transition to ``obs[j]`` paying ``reward[j]`` (``ended[j]``: the
-    episode ended there); with ``begin[j]``, a new episode starts from ``obs_start[j]``; then, unless the trial
+    ``j = live[q]``: with ``learn[j]``, the rule learns from the transition to ``obs[j]`` paying ``reward[j]``;
+    ``ended[j]``: the episode ended there (learnt from or not: ``task.learn_on_truncation``); with ``begin[j]``, a new episode starts from ``obs_start[j]``; then, unless the trial
     ended an episode and starts none, it acts: ``actions[j]``. Observations are the env's raw vectors; the
     kernel selects ``obs_idx`` and scales them (``(o - center) / half``) as the fused kernel's ``observe``.
     """
@@ -125,12 +125,12 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
                 S.y[j] = rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, S.Y[j], rows, cols, un, d, pre, out,
                                      pre_n, net_n, out_n, S.Hpre[j], S.Hpost[j], S.Htheta[j], S.Hr[j], S.Gpre[j], S.Gpost[j],
                                      S.Gtheta[j], S.X[j], rs, W_rules[job_row[j]], y)
-                if ended[j]:
-                    for k in range(n_out):
-                        o_prev[k] = out[k]
-                else:
+                if not ended[j]:
                     for k in range(n_in):
                         u[k] = un[k]
+            if ended[j]:
+                for k in range(n_out):
+                    o_prev[k] = out[k]
             if begin[j]:
                 if reset_policy:
                     o_prev[:] = 0.0
@@ -149,7 +149,7 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
                 u[d] = 1.0
                 for k in range(n_out):
                     u[d + 1 + k] = o_prev[k]
-            elif learn[j] and ended[j]:
+            elif ended[j]:
                 actions[j] = -1  # the trial's last episode ended: no action
                 continue
             policy_forward(W, u, net, out)
@@ -315,9 +315,10 @@ class PlasticAgent:
             return self._call(obs, 0.0, False, False, True) + self.action_start
         return self._call(obs, reward, True, False, False) + self.action_start
 
-    def end_episode(self, obs, reward: float) -> None:
-        """The episode ended at ``obs`` with ``reward`` (the last transition); the rule learns from it."""
+    def end_episode(self, obs, reward: float, learn: bool = True) -> None:
+        """The episode ended at ``obs`` with ``reward`` (the last transition); the rule learns from it (unless
+        ``learn`` is false: ``task.learn_on_truncation=false``'s reading of a truncated episode)."""
         if not self.in_episode:
             raise RuntimeError("end_episode() before any step() of the episode")
-        self._call(obs, reward, True, True, False)
+        self._call(obs, reward, bool(learn), True, False)
         self.in_episode = False

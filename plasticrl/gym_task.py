@@ -21,8 +21,9 @@ Semantics (docs/semantics.md, "Any gymnasium environment"):
 * the reward fed to the rule: the env's reward of the step, divided by ``task.reward_scale``, at every step
   including an episode's last; returns sum the raw rewards;
 * episode end: ``terminated`` or ``truncated`` (the env's own time limit, which ``task.max_steps``
-  replaces), the same for the rule: it learns from the last transition either way, and the next episode
-  starts from ``env.reset()`` (the policy's state reset per ``policy.reset_state``);
+  replaces, or the env's own reason); the rule learns from the last transition either way, as the fused loop
+  does at its step cap (``task.learn_on_truncation=false``: not from a truncated one), and the next episode
+  starts from ``env.reset()`` (the policy's state reset per ``policy.reset_state``, weights carried);
 * randomness: trial ``k`` of rule ``i`` resets its env with ``seed=env_seed(seed, i, k)`` at its first
   episode (later episodes continue the env's own generator) and draws its ties from
   ``stream_seed(seed, i, k)``, as the fused kernel does: numbers do not depend on threads, chunks or the
@@ -79,6 +80,7 @@ class GymTask:
     max_steps: int | None  # task.max_steps (None: the env's own limit, or none)
     env_max_steps: int | None  # the time limit of the env as made (its spec's)
     reward_scale: float
+    learn_on_truncation: bool = True  # the rule learns from a truncated episode's last transition
     family: str = GYM_FAMILY
 
     @property
@@ -122,6 +124,8 @@ def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
     if max_steps is not None:
         max_steps = as_number(max_steps, "task.max_steps", low=1, integer=True)
     reward_scale = as_number(cfg.get("reward_scale", 1.0), "task.reward_scale", low=0, above=True)
+    learn_trunc = cfg.get("learn_on_truncation", True)
+    require(isinstance(learn_trunc, bool), "task.learn_on_truncation", f"must be true or false, got {learn_trunc!r}")
     extra = {} if max_steps is None else {"max_episode_steps": max_steps}
     try:
         env = gymnasium.make(env_id, **kwargs, **extra)
@@ -144,7 +148,7 @@ def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
     name = cfg.get("name") or env_id
     return GymTask(name=str(name), id=env_id, kwargs=tuple(sorted(kwargs.items())), obs_idx=idx, obs_center=center,
                    obs_half=half, n_obs=n_obs, n_actions=n_actions, action_start=start, max_steps=max_steps,
-                   env_max_steps=env_limit, reward_scale=float(reward_scale))
+                   env_max_steps=env_limit, reward_scale=float(reward_scale), learn_on_truncation=learn_trunc)
 
 
 def check_gym_agent(agent) -> None:
@@ -264,6 +268,7 @@ class GymSimulator:
         kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, out.logs, actions)
         learn[:] = True
         cap = task.max_steps if task.max_steps is not None else np.iinfo(np.int64).max
+        learn_trunc = task.learn_on_truncation
         start = task.action_start
         returns, steps = out.returns, out.steps
         ep, t, total = [0] * J, [0] * J, [0.0] * J
@@ -282,6 +287,7 @@ class GymSimulator:
                 t[j] += 1
                 if term or trunc or t[j] >= cap:
                     ended[j] = True
+                    learn[j] = term or learn_trunc
                     e = ep[j]
                     returns[j, e], steps[j, e] = total[j], t[j]
                     ep[j], total[j], t[j] = e + 1, 0.0, 0
@@ -293,6 +299,7 @@ class GymSimulator:
                         begin[j] = False
                 else:
                     ended[j] = False
+                    learn[j] = True
                     begin[j] = False
                     still.append(j)
             env_s += time.perf_counter() - t_env

@@ -121,6 +121,29 @@ def test_cartpole_v1_batch_equals_one_agent_per_trial_and_any_batch():
                 assert (total, t) == (ro.returns[i, k, ep], ro.steps[i, k, ep])
 
 
+def test_learn_on_truncation_false_skips_only_truncated_last_transitions():
+    base = ["task=gym", "task.id=CartPole-v1", "task.observe=[0,2]", "task.max_steps=8"]
+    W = np.array([[0.1, -0.9, 0.05, 0.2, -0.3, 0.1]])
+    runs = {}
+    for flag in ("true", "false"):
+        cfg = compose([*base, f"task.learn_on_truncation={flag}"])
+        task = make_any_task(cfg)
+        runs[flag] = GymSimulator(task, rule_settings(cfg)).run(W, 1, 6, seed=1)
+    assert (runs["true"].steps == 8).any(), "the check needs truncated episodes"
+    assert not np.array_equal(runs["true"].final_weights, runs["false"].final_weights)
+    env = gymnasium.make("CartPole-v1", max_episode_steps=8)
+    agent = PlasticAgent(W[0], env.observation_space, env.action_space, observe=[0, 2], seed=1)
+    for ep in range(6):
+        obs, _ = env.reset(seed=env_seed(1, 0, 0) if ep == 0 else None)
+        reward = 0.0
+        while True:
+            obs, reward, term, trunc, _ = env.step(agent.step(obs, reward))
+            if term or trunc:
+                agent.end_episode(obs, reward, learn=term)
+                break
+    np.testing.assert_array_equal(agent.policy_weights, runs["false"].final_weights[0, 0])
+
+
 def test_obs_scaling_of_box_bounds():
     box = gymnasium.spaces.Box(np.array([-1.2, -0.5, -np.inf, 0.0]), np.array([0.6, 0.5, np.inf, 4.0]), dtype=np.float64)
     idx, c, h = obs_scaling(box)
@@ -145,6 +168,7 @@ BAD = [
     (["task.id=CartPole-v1", "task.scale=minmax"], "task.scale", "must be one of"),
     (["task.id=CartPole-v1", "task.reward_scale=0"], "task.reward_scale", "> 0"),
     (["task.id=CartPole-v1", "task.max_steps=0"], "task.max_steps", ">= 1"),
+    (["task.id=CartPole-v1", "task.learn_on_truncation=3"], "task.learn_on_truncation", "true or false"),
     (["task.id=CartPole-v1", "agent=sarsa"], "agent", "does not run on task=gym"),
     (["task.id=CartPole-v1", "task.fitness.mode=expected"], "task.fitness.mode", "sampled"),
     ([], "task.id", "must be a gymnasium environment id"),

@@ -216,3 +216,10 @@ def test_cli_evolve_on_gym_equals_the_builtin_task_and_resumes(tmp_path):
                           "+task.kwargs.observability=partial", *common, f"hydra.run.dir={tmp_path / 'gym'}"],
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0 and "done earlier" in res.stdout, res.stdout + res.stderr
+
+
+def test_gym_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch):
+    """test_evolution's kill harness on CartPole-v1: the resumed run's tables equal the uninterrupted run's."""
+    from .test_evolution import test_resume_after_kill_equals_uninterrupted as kill_and_resume
+
+    kill_and_resume(tmp_path, monkeypatch, "gym", "cosyne", ["task.id=CartPole-v1", "task.observe=[0,2]", "task.max_steps=50"])

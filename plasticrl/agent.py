@@ -279,6 +279,7 @@ class PlasticAgent:
         self._obs = np.zeros((1, self.n_obs))
         self._obs_start = np.zeros((1, self.n_obs))
         self._reward = np.zeros(1)
+        self._flags = np.zeros((3, 1), dtype=np.bool_)  # learn, ended, begin
         self.reset_trial(int(trial))
 
     def reset_trial(self, trial: int | None = None) -> None:
@@ -302,10 +303,11 @@ class PlasticAgent:
         else:
             self._obs[0] = o
         self._reward[0] = float(reward)
+        f = self._flags
+        f[0, 0], f[1, 0], f[2, 0] = learn, ended, begin
         self._kernel(self.rows, self.cols, self.rule.reset_policy_state, self.obs_idx, self.obs_center, self.obs_half,
                      self.reward_scale, self.weights, self._live, self.state, self._live, self._obs, self._reward,
-                     np.array([learn]), np.array([ended]), np.array([begin]), self._obs_start, self._scripts, self._n_scripts,
-                     self._logs, self._actions)
+                     f[0], f[1], f[2], self._obs_start, self._scripts, self._n_scripts, self._logs, self._actions)
         return int(self._actions[0])
 
     def step(self, obs, reward: float = 0.0) -> int:

@@ -31,10 +31,12 @@ import numpy as np
 from numba import njit
 
 from .envs.core import observe
-from .errors import ConfigError, require
-from .policy import ARGMAX_NET, best_first, nth_best, output_activation, policy_forward, synapse_order, tie_pick
+from .errors import require
+from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_best, output_activation, policy_forward, synapse_order,
+                     tie_pick)
 from .rng import stream_seed
-from .rule import RESET_EPISODE, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, RuleSettings, presynaptic, rule_update
+from .rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, UPDATE_NAMES, RuleSettings,
+                   presynaptic, rule_update)
 
 __all__ = ["AgentState", "PlasticAgent", "SCALES", "agent_kernel", "new_state", "obs_scaling"]
 
@@ -169,14 +171,9 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
 
 
 def kernel_for(rule: RuleSettings):
-    """:func:`agent_kernel` for ``rule``'s switches."""
-    from .simulate import KernelSpec
-
-    class _Task:  # KernelSpec.of reads only the family of a task; the agent step has none
-        family_id = 0
-
-    spec = KernelSpec.of(_Task, rule)
-    return agent_kernel(spec.form, spec.argmax, spec.pre_mode, spec.rule_reset, spec.output, spec.update)
+    """:func:`agent_kernel` for ``rule``'s switches (the names :class:`~plasticrl.simulate.KernelSpec` reads)."""
+    return agent_kernel(int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre], RESET_NAMES[rule.state_reset],
+                        OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update])
 
 
 SCALES = ("bounds", "none")
@@ -217,7 +214,7 @@ def obs_scaling(space, observe=None, key: str = "task.observe", scale: str = "bo
 
 def check_spaces(observation_space, action_space, key: str = "observation_space"):
     """``(obs_dim_full, n_actions, action_start)`` of a flat ``Box`` observation and a ``Discrete`` action
-    space; anything else is a :class:`ConfigError` naming ``key``."""
+    space; anything else is a :class:`~plasticrl.errors.ConfigError` naming ``key``."""
     from gymnasium import spaces
 
     require(isinstance(action_space, spaces.Discrete), key,

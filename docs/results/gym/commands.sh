@@ -16,3 +16,9 @@ for spec in "cartpole|task.id=CartPole-v1 task.observe=[0,2] task.max_return=500
   [ -f "$out/online.parquet" ] && continue
   /usr/bin/time -f "%e" -o "$out.time" $PL task=gym $ov $B hydra.run.dir=$out > "$out.log" 2>&1 || echo "failed: $out"
 done
+# cart pole once more at a larger budget: 30 generations of population 50, fitness over 3 RL trials
+out=outputs/gym/cartpole_p50g30
+[ -f "$out/online.parquet" ] || /usr/bin/time -f "%e" -o "$out.time" $PL task=gym task.id=CartPole-v1 task.observe=[0,2] \
+  task.max_return=500 evolution.trials=1 evolution.generations=30 optimizer.population=50 task.fitness.trials=3 evaluation.trials=10 \
+  evaluation.episodes=30 evaluation.last=10 evaluation.progress=false seed=0 hydra.run.dir=$out > "$out.log" 2>&1 \
+  || echo "failed: $out"

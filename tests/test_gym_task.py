@@ -216,6 +216,10 @@ def test_cli_evolve_on_gym_equals_the_builtin_task_and_resumes(tmp_path):
                           "+task.kwargs.observability=partial", *common, f"hydra.run.dir={tmp_path / 'gym'}"],
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0 and "done earlier" in res.stdout, res.stdout + res.stderr
+    from plasticrl.report.__main__ import main as report
+
+    assert report([str(tmp_path / "gym")]) == 0  # the report reads a gym run (its task.max_steps is null)
+    assert "plasticrl/MountainCar-v0" in (tmp_path / "gym" / "report.md").read_text()
 
 
 def test_gym_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch):

@@ -453,7 +453,7 @@ def task_budgets(online_paths: Iterable[Path], evolution_df: pd.DataFrame | None
     for path in online_paths:
         cfg = _run_config(Path(path), Path(root))
         task = (cfg.get("task") or {}) if isinstance(cfg.get("task"), dict) else {}
-        if "name" in task and "max_steps" in task:
+        if "name" in task and task.get("max_steps") is not None:  # task=gym: null, the env's own limit
             caps.setdefault(str(task["name"]), set()).add(int(task["max_steps"]))
     shape: dict[str, tuple[int, int]] = {}
     if evolution_df is not None and not evolution_df.empty:

@@ -28,7 +28,9 @@ for run in sorted(p for p in ROOT.iterdir() if p.is_dir() and (p / "online.parqu
         wall_s = sum(x * 60 ** i for i, x in enumerate(reversed(parts)))
     else:
         wall_s = float("nan")
-    rows.append(dict(env=str(online["task"].iloc[0]), train_gen0=gen0["fitness"], train_final=final["fitness"],
+    evo = pd.read_parquet(run / "evolution.parquet")
+    rows.append(dict(run=run.name, env=str(online["task"].iloc[0]), generations=int(evo["generation"].max()) + 1,
+                     population=int(evo["evaluations"].iloc[0]), train_gen0=gen0["fitness"], train_final=final["fitness"],
                      test_gen0=means.mean()["rule_gen0"], test_final=means.mean()["rule_final"],
                      test_final_min_trial=means.min()["rule_final"], test_final_max_trial=means.max()["rule_final"],
                      first_episode_final=first["rule_final"], test_steps=int(online["steps"].sum()),
@@ -36,3 +38,10 @@ for run in sorted(p for p in ROOT.iterdir() if p.is_dir() and (p / "online.parqu
 out = pd.DataFrame(rows)
 out.to_csv(Path(__file__).with_name("summary.csv"), index=False, float_format="%.2f")
 print(out.to_string(index=False))
+cols = ["run", "env", "generations", "population", "train_gen0", "train_final", "test_gen0", "test_final", "test_final_min_trial",
+        "test_final_max_trial", "first_episode_final", "train_s", "wall_s"]
+print()  # the Markdown table of docs/gym.md
+print("| " + " | ".join(cols) + " |")
+print("|" + "|".join("---" if c in ("run", "env") else "---:" for c in cols) + "|")
+for _, r in out[cols].iterrows():
+    print("| " + " | ".join(f"{v:.1f}" if isinstance(v, float) else str(v) for v in r) + " |")

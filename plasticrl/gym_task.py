@@ -266,7 +266,7 @@ class GymSimulator:
         env_s = time.perf_counter() - t_env
         live = np.arange(J, dtype=np.int64)
         kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, out.logs, actions)
-        learn[:] = True
+        learn[:], begin[:] = True, False
         cap = task.max_steps if task.max_steps is not None else np.iinfo(np.int64).max
         learn_trunc = task.learn_on_truncation
         start = task.action_start
@@ -275,17 +275,22 @@ class GymSimulator:
         step_fns = [env.step for env in envs]
         reset_fns = [env.reset for env in envs]
         live_list = list(range(J))
+        flagged: list = []  # trials whose episode ended at the previous step (their flags are set back first)
         while live_list:
             acts = actions.tolist()
-            still = []
+            for j in flagged:
+                ended[j], begin[j], learn[j] = False, False, True
+            flagged = []
+            still, obs_rows, rewards = [], [], []
             t_env = time.perf_counter()
             for j in live_list:
                 o, r, term, trunc, _ = step_fns[j](acts[j] + start)
-                obs[j] = o
-                reward[j] = r
+                obs_rows.append(o)
+                rewards.append(r)
                 total[j] += r
                 t[j] += 1
                 if term or trunc or t[j] >= cap:
+                    flagged.append(j)
                     ended[j] = True
                     learn[j] = term or learn_trunc
                     e = ep[j]
@@ -295,16 +300,13 @@ class GymSimulator:
                         obs_start[j] = reset_fns[j]()[0]
                         begin[j] = True
                         still.append(j)
-                    else:
-                        begin[j] = False
                 else:
-                    ended[j] = False
-                    learn[j] = True
-                    begin[j] = False
                     still.append(j)
             env_s += time.perf_counter() - t_env
-            kernel(*args, np.asarray(live_list, dtype=np.int64), obs, reward, learn, ended, begin, obs_start, scripts, n_scripts,
-                   out.logs, actions)
+            live = np.asarray(live_list, dtype=np.int64)
+            obs[live] = obs_rows  # one conversion of the step's observations (float32 rows become float64 exactly)
+            reward[live] = rewards
+            kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, out.logs, actions)
             live_list = still
         out.final[:] = S.W
         out.n_logs[:] = np.where(S.n_tie <= self.max_ties, S.n_tie, -1)

@@ -33,6 +33,7 @@ def pair(name, *overrides, max_steps=None, reading=()):
     extra = [f"task.max_steps={max_steps}"] if max_steps else []
     cfg = compose([f"task={name}", *extra, *reading, *overrides])
     gextra = [f"+task.kwargs.max_steps={max_steps}"] if max_steps else []
+    gextra.append(f"task.reward_scale={cfg.task.reward_scale}")  # the rule's reward scale is the task config's (NS: 100)
     gcfg = compose(["task=gym", f"task.id={GYM_IDS[name]}", "+task.kwargs.observability=partial", *gextra, *reading, *overrides])
     rule = rule_settings(cfg)
     return Simulator(make_any_task(cfg), rule, memo=False, kernel="scalar"), GymSimulator(make_any_task(gcfg), rule_settings(gcfg))

@@ -217,6 +217,14 @@ def test_cli_evolve_on_gym_equals_the_builtin_task_and_resumes(tmp_path):
                           "+task.kwargs.observability=partial", *common, f"hydra.run.dir={tmp_path / 'gym'}"],
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0 and "done earlier" in res.stdout, res.stdout + res.stderr
+    out = tmp_path / "rule"
+    res = subprocess.run([sys.executable, "-c", "from plasticrl.cli import main; main()", "agent=rule",
+                          f"agent.weights={tmp_path / 'gym' / 'rule_final.json'}", "task=gym", "task.id=plasticrl/MountainCar-v0",
+                          "+task.kwargs.observability=partial", *common, f"hydra.run.dir={out}"], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    tested = pd.read_parquet(out / "online.parquet")[cols]  # agent=rule on the saved rule: the evolve run's test rows
+    final = runs["gym"][1]
+    pd.testing.assert_frame_equal(tested, final[final["agent"] == "rule_final"][cols].reset_index(drop=True))
     from plasticrl.report.__main__ import main as report
 
     assert report([str(tmp_path / "gym")]) == 0  # the report reads a gym run (its task.max_steps is null)

@@ -236,3 +236,18 @@ def test_gym_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch):
     from .test_evolution import test_resume_after_kill_equals_uninterrupted as kill_and_resume
 
     kill_and_resume(tmp_path, monkeypatch, "gym", "cosyne", ["task.id=CartPole-v1", "task.observe=[0,2]", "task.max_steps=50"])
+
+
+def test_a_pickled_simulator_in_chunks_equals_one_call():
+    """What the Ray backend does (chunks of rules on a shipped copy of the simulator) changes no number."""
+    import pickle
+
+    cfg = compose(["task=gym", "task.id=CartPole-v1", "task.observe=[0,2]", "task.max_steps=40"])
+    sim = GymSimulator(make_any_task(cfg), rule_settings(cfg))
+    W = np.random.default_rng(4).normal(0, 1, (4, 6))
+    whole = sim.run(W, 2, 3, seed=5)
+    copy = pickle.loads(pickle.dumps(sim))
+    assert copy._batch is None  # the envs stay behind
+    parts = [copy.run(W[a:b], 2, 3, seed=5, first_rule=a) for a, b in ((0, 1), (1, 4))]
+    np.testing.assert_array_equal(np.concatenate([p.returns for p in parts]), whole.returns)
+    np.testing.assert_array_equal(np.concatenate([p.final_weights for p in parts]), whole.final_weights)

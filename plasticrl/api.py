@@ -123,7 +123,8 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
     tk = build_task(cfg.task, str(cfg.observability))
     rule = rule_settings(cfg)
     if isinstance(weights, (str, Path)):
-        w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(weights), rule.form, rule.window)
+        w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(weights), rule.form, rule.window,
+                                                                                            n_synapses=tk.n_synapses)
     else:
         w = np.asarray(weights, dtype=np.float64)
     cfg.seed, cfg.evaluation.trials, cfg.evaluation.episodes = int(seed), int(trials), int(episodes)

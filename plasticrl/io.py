@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import ConfigError, WriteError
-from .rule import rule_input_names
+from .rule import FORM_RULE_NAMES, rule_input_names
 
 
 def atomic_write(path: Path, write) -> Path:
@@ -103,9 +103,10 @@ def with_run(df: pd.DataFrame, seed: int, run: str) -> pd.DataFrame:
     return df.assign(seed=np.full(len(df), seed, dtype=np.int64), run=pd.Categorical([run] * len(df)))
 
 
-def save_rule(path: Path, weights: np.ndarray, form: int, window: int, **meta) -> Path:
-    """A rule as JSON: its form, window, named weights and free metadata (task, fitness, ...)."""
-    names = rule_input_names(form, window)
+def save_rule(path: Path, weights: np.ndarray, form: int, window: int, n_synapses: int | None = None, **meta) -> Path:
+    """A rule as JSON: its form, window, named weights and free metadata (task, fitness, ...). ``n_synapses``: the
+    policy's synapse count, which form 5's (abcd_synapse) names and length need."""
+    names = rule_input_names(form, window, n_synapses)
     body = {
         "form": int(form),
         "window": int(window),
@@ -116,9 +117,13 @@ def save_rule(path: Path, weights: np.ndarray, form: int, window: int, **meta) -
     return write_text(path, json.dumps(body, indent=2) + "\n")
 
 
-def load_rule(path: str, form: int, window: int, key: str = "agent.weights") -> np.ndarray:
-    """Load a rule file saved by :func:`save_rule`, checking it fits the configured rule form."""
+def load_rule(path: str, form: int, window: int, key: str = "agent.weights", n_synapses: int | None = None) -> np.ndarray:
+    """Load a rule file saved by :func:`save_rule`, checking it fits the configured rule form (and, for form 5, the
+    task's ``n_synapses``)."""
     p = Path(path)
+    if form == 5 and n_synapses is None:
+        raise ConfigError(key, "an abcd_synapse rule has 5 weights per synapse of the task it was evolved on; it is "
+                               "tested on that task only (agent=rule, agent=evolve)")
     if not p.is_file():
         raise ConfigError(key, f"no rule file at {str(p)!r}; give 'paper' or the path of a saved rule (.json)")
     try:
@@ -127,11 +132,13 @@ def load_rule(path: str, form: int, window: int, key: str = "agent.weights") -> 
         form_saved = int(body["form"]) if "form" in body else form
     except (ValueError, KeyError, TypeError, OSError) as err:
         raise ConfigError(key, f"{str(p)!r} is not a rule file (JSON with a 'weights' list): {type(err).__name__}") from None
-    n = len(rule_input_names(form, window))
-    if weights.ndim != 1 or weights.shape[0] != n:
-        raise ConfigError(key, f"{str(p)!r} holds {weights.size} weights; rule form {form} (window {window}) needs {n}")
     if form_saved != form:
-        raise ConfigError(key, f"{str(p)!r} is a rule of form {form_saved}; the run is configured for form {form} (set rule=eq{form_saved})")
+        raise ConfigError(key, f"{str(p)!r} is a rule of form {form_saved}; the run is configured for form {form} "
+                               f"(set rule={FORM_RULE_NAMES.get(form_saved, form_saved)})")
+    n = len(rule_input_names(form, window, n_synapses))
+    if weights.ndim != 1 or weights.shape[0] != n:
+        on = f" on a policy of {n_synapses} synapses" if form == 5 else ""
+        raise ConfigError(key, f"{str(p)!r} holds {weights.size} weights; rule form {form} (window {window}) needs {n}{on}")
     if not np.all(np.isfinite(weights)):
         raise ConfigError(key, f"{str(p)!r} holds non-finite weights")
     return weights

@@ -236,7 +236,7 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
         if RESET == RESET_STEP:
             y = vsplat(0.0, z)
         y = rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, UN, d, PREV, OUT, PREN, NETN, OUTN,
-                        HP, HQ, HT, HR, GP, GQ, GT, XS, rs, WR, y, z, mc)
+                        HP, HQ, HT, HR, GP, GQ, GT, XS, rs, WR, y, rule.modulated, rule.normalise, z, mc)
         vstore(X, X_Y, y)
 
         # next input; a lane whose episode ended starts the next one, or its next job
@@ -314,8 +314,8 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     """
     vals = tuple(int(v) for v in spec)
     FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = vals
-    if FORM not in (1, 2, 3):
-        raise ValueError(f"the lanes kernel runs rule forms 1, 2 and 3, got form {FORM}")
+    if FORM not in (1, 2, 3, 4, 5):
+        raise ValueError(f"the lanes kernel runs rule forms 1 to 5, got form {FORM}")
     if FAMILY not in (MOUNTAIN_CAR, ACROBOT, CART_POLE):
         raise ConfigError("task.family", f"unknown task family {FAMILY}")
     L = int(lanes)

@@ -151,7 +151,7 @@ def _decide(rule: RuleSettings, W, u, s, p, step, rng, d, obs):
     if rule.recurrent_pre == "current":
         pre[d + 1:] = out
     out_n = pre_n = None
-    if rule.form != 3:
+    if rule.form in (1, 2):
         net_n = W @ un
         out_n = np.tanh(net_n)
         out_n = _output_layer(out_n, int(np.argmax(net_n if rule.argmax == "net" else out_n)), rule.output)
@@ -161,9 +161,58 @@ def _decide(rule: RuleSettings, W, u, s, p, step, rng, d, obs):
     return out, r, done, un, pre, out_n, pre_n
 
 
+def _abcd_change(rule: RuleSettings, coef: np.ndarray, pre: np.ndarray, post: np.ndarray, rs: float) -> np.ndarray:
+    """The ABCD rules' weight changes ``dW[j, k]`` from the definition (Najarro & Risi's ``ABCD_lr``):
+    ``(m * eta) * (A pre_k post_j + B pre_k + C post_j + D)``; ``coef[j, k]`` = that synapse's
+    ``(A, B, C, eta, D)``; ``m`` the scaled reward under ``rule.modulation=reward``, else 1."""
+    A, B, C, eta, D = (coef[..., i] for i in range(5))
+    m = rs if rule.modulation == "reward" else 1.0
+    P, Q = pre[None, :], post[:, None]
+    return (m * eta) * (A * P * Q + B * P + C * Q + D)
+
+
+def reference_abcd_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
+    """One RL trial with an ABCD rule (``rule.form`` 4: one coefficient set for every synapse; 5: one per
+    synapse, ``w`` read as ``[n_out, n_in, 5]``), in plain Python, written from the definition: every synapse's
+    change from the same ``pre``/``post``, applied to the whole matrix at once; then, under
+    ``rule.normalise=max_abs``, ``W / max |W|``. Returns ``(returns[E], steps[E], final policy weights)``."""
+    step, module = STEPS[task.family]
+    d, n = task.obs_dim, task.n_actions
+    n_in = d + 1 + n
+    W = np.full((n, n_in), rule.init_weight)
+    w = np.asarray(w, dtype=float)
+    coef = np.broadcast_to(w, (n, n_in, 5)) if rule.form == 4 else w.reshape(n, n_in, 5)
+    rng = np.array([stream_seed(np.uint64(seed), individual, trial)], dtype=np.uint64)
+    obs = lambda s: (s[task.obs_idx] - task.obs_center[task.obs_idx]) / task.obs_half[task.obs_idx]  # noqa: E731
+    rets, steps = np.zeros(n_episodes), np.zeros(n_episodes, dtype=np.int64)
+    o_prev = np.zeros(n)
+    for ep in range(n_episodes):
+        p = _named(module, task.levels[(ep // task.block) % task.levels.shape[0]])
+        s = reset_state(task, p)
+        if rule.reset_policy_state:
+            o_prev = np.zeros(n)
+        u = np.concatenate([obs(s), [1.0], o_prev])
+        total, t = 0.0, 0
+        while True:
+            out, r, done, un, pre, _, _ = _decide(rule, W, u, s, p, step, rng, d, obs)
+            total += r
+            t += 1
+            W = W + _abcd_change(rule, coef, pre, out, r / task.reward_scale)
+            if rule.normalise == "max_abs" and np.abs(W).max() > 0:
+                W = W / np.abs(W).max()
+            if done or t >= task.max_steps:
+                break
+            u = un
+        o_prev = out
+        rets[ep], steps[ep] = total, t
+    return rets, steps, W
+
+
 def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
     """One RL trial in plain Python; returns ``(returns[E], steps[E], final policy weights)``.
-    ``rule.update=sync`` goes to :func:`reference_sync_trial`."""
+    ``rule.update=sync`` goes to :func:`reference_sync_trial`, the ABCD forms to :func:`reference_abcd_trial`."""
+    if rule.form >= 4:
+        return reference_abcd_trial(task, rule, w, n_episodes, seed, individual, trial)
     if rule.update == "sync":
         return reference_sync_trial(task, rule, w, n_episodes, seed, individual, trial)
     step, module = STEPS[task.family]
@@ -216,6 +265,8 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
                 x = float(np.dot(w[:-2], inputs)) + w[-2] + w[-1] * y
                 y = 8 * x / (1 + abs(x))
                 W[j, k] += y
+            if rule.normalise == "max_abs" and np.abs(W).max() > 0:
+                W = W / np.abs(W).max()
             if done or t >= task.max_steps:
                 break
             u = un
@@ -281,6 +332,8 @@ def reference_sync_trial(task: Task, rule: RuleSettings, w, n_episodes: int, see
                 W[j, k] = theta[j, k] + change[(j, k)]
                 if recurrent:
                     Y[(j, k)] = change[(j, k)]
+            if rule.normalise == "max_abs" and np.abs(W).max() > 0:
+                W = W / np.abs(W).max()
             if done or t >= task.max_steps:
                 break
             u = un

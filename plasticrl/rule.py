@@ -15,6 +15,20 @@ update". Weight layouts (:func:`rule_input_names` gives the names):
   out. Histories (:func:`push_history`) start at zero each episode. With ``m = 1`` it carries exactly
   Eq. 2's inputs, reordered.
 
+The linear Hebbian "ABCD" rules of Najarro & Risi 2020 (issue 22; docs/semantics.md, "ABCD rules"), no
+recurrent state, no theta input: ``dw_jk = m * eta * (A pre_k post_j + B pre_k + C post_j + D)`` with
+``m = r_{t+1}`` (``rule.modulation=reward``, a three-factor rule) or ``m = 1`` (``none``):
+
+* ``form=4`` (``rule=abcd``, ``rule=abcd_mod``): one set ``A, B, C, eta, D`` shared by all synapses (5 weights,
+  HebbianMetaLearning's coefficient order of ``ABCD_lr``);
+* ``form=5`` (``rule=abcd_synapse``): one set per synapse, ``5 * n_synapses`` weights, synapse ``j * n_in + k``'s
+  set at ``w[5 (j * n_in + k) : 5 (j * n_in + k) + 5]`` (the weights' memory order, not the rule's visiting order).
+
+Every synapse reads the same pre-update ``pre``/``post`` and no weight, so the update is order-free: the sweep is
+dense in memory order (:func:`sweep_abcd`) and ``rule.update=sync`` would be the same rule (refused as
+meaningless). ``rule.normalise=max_abs`` (the ABCD files' default, Najarro & Risi's per-layer normalisation) divides
+every policy weight by the largest ``|W|`` after each step's update (:func:`normalise_max_abs`; any form may use it).
+
 "pre" of a feed-forward synapse is its input value (observation or 1.0); of a recurrent synapse from
 output ``k`` it is ``o_{t-1}(k)``, the value that crossed the synapse at step ``t``
 (``rule.recurrent_pre=current`` takes ``o_t(k)`` instead: :func:`presynaptic`). "post" is the output
@@ -42,7 +56,7 @@ from numba import njit
 
 from .errors import require
 from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, first_argmax, output_activation, policy_forward
-from .simd.generic import fabs, ld, splat, st
+from .simd.generic import fabs, ld, splat, st, where
 
 RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}
@@ -53,13 +67,32 @@ UPDATE_NAMES = {"async": UPDATE_ASYNC, "sync": UPDATE_SYNC}
 #: What each ``rule.state_reset`` means under ``rule.update=sync`` (absent: refused, see the module doc).
 SYNC_RESETS = {"synapse": "no recurrent connection", "episode": "every synapse's state 0 at each episode start",
                "trial": "every synapse's state 0 once, at the trial's start"}
+ABCD_TANH_WARNING = ("rule=abcd/abcd_mod with policy.output=tanh: every policy weight starts at 1.0 and one coefficient set "
+                     "changes every output's row alike, so the rows stay identical forever (every action a coin flip); "
+                     "add policy.output=winner (or onehot), or use rule=abcd_synapse")
 SYNC_TANH_WARNING = ("rule.update=sync with policy.output=tanh: every policy weight starts at 1.0, so the outputs tie at "
                      "the first step and a synchronous rule keeps the rows identical forever (every action a coin flip); "
                      "add policy.output=onehot (or winner)")
 
 
-def rule_input_names(form: int, window: int = 1) -> list[str]:
-    """Names of the rule's weights, in the order of the weight vector."""
+ABCD_NAMES = ["A", "B", "C", "eta", "D"]  # HebbianMetaLearning's ABCD_lr order: eta * (A pre post + B pre + C post + D)
+N_ABCD = len(ABCD_NAMES)
+MODULATION_NAMES = {"none": 0, "reward": 1}
+NORMALISE_NAMES = {"none": 0, "max_abs": 1}
+FORMS = (1, 2, 3, 4, 5)
+#: the group file of each form (rule=<name>); forms 4/5 also name their modulation
+FORM_RULE_NAMES = {1: "eq1", 2: "eq2", 3: "eq3", 4: "abcd or abcd_mod", 5: "abcd_synapse"}
+
+
+def rule_input_names(form: int, window: int = 1, n_synapses: int | None = None) -> list[str]:
+    """Names of the rule's weights, in the order of the weight vector. ``form=5`` needs ``n_synapses``
+    (its names are ``s<j * n_in + k>.<coefficient>``)."""
+    if form == 4:
+        return list(ABCD_NAMES)
+    if form == 5:
+        if n_synapses is None:
+            raise ValueError("rule form 5 (abcd_synapse) has 5 weights per synapse: give n_synapses")
+        return [f"s{i}.{c}" for i in range(int(n_synapses)) for c in ABCD_NAMES]
     if form == 3:
         return ["pre", "post", "theta", "r", "bias", "out"]
     if form == 2:
@@ -77,8 +110,8 @@ def rule_input_names(form: int, window: int = 1) -> list[str]:
     raise ValueError(f"unknown rule form {form}")
 
 
-def rule_size(form: int, window: int = 1) -> int:
-    return len(rule_input_names(form, window))
+def rule_size(form: int, window: int = 1, n_synapses: int | None = None) -> int:
+    return len(rule_input_names(form, window, n_synapses))
 
 
 @dataclass(frozen=True)
@@ -96,9 +129,18 @@ class RuleSettings:
     output: str = "tanh"  # tanh | winner | onehot: the output layer's activation after the action is chosen
     init_weight: float = 1.0
     update: str = "async"  # async (the paper's ordered asynchronous update) | sync (z^-n: per-synapse state, order-free)
+    modulation: str = "none"  # ABCD forms: none (Najarro & Risi) | reward (dw times r_{t+1}: a three-factor rule)
+    normalise: str = "none"  # none | max_abs (W / max|W| after every step: Najarro & Risi's; the ABCD files' default)
 
     def __post_init__(self):
-        require(self.form in (1, 2, 3), "rule.form", f"must be 1, 2 or 3 (Eq. 1/2/3), got {self.form!r}")
+        require(self.form in FORMS, "rule.form", f"must be 1, 2, 3 (Eq. 1/2/3), 4 (ABCD shared) or 5 (ABCD per synapse), got {self.form!r}")
+        require(self.modulation in MODULATION_NAMES, "rule.modulation", f"must be one of {list(MODULATION_NAMES)}, got {self.modulation!r}")
+        require(self.normalise in NORMALISE_NAMES, "rule.normalise", f"must be one of {list(NORMALISE_NAMES)}, got {self.normalise!r}")
+        require(self.form >= 4 or self.modulation == "none", "rule.modulation",
+                f"the Eq. 1/2/3 rules take the reward as an input; modulation applies to the ABCD forms (4, 5), got {self.modulation!r}")
+        require(self.form < 4 or self.update == "async", "rule.update",
+                "the ABCD rules read no weight and keep no rule state, so every order gives the same update: sync would be "
+                "the same rule; leave rule.update=async")
         require(isinstance(self.window, int) and not isinstance(self.window, bool) and self.window >= 1, "rule.window", f"must be an integer >= 1, got {self.window!r}")
         require(self.state_reset in RESET_NAMES, "rule.state_reset", f"must be one of {list(RESET_NAMES)}, got {self.state_reset!r}")
         require(self.recurrent_pre in PRE_NAMES, "rule.recurrent_pre", f"must be one of {list(PRE_NAMES)}, got {self.recurrent_pre!r}")
@@ -107,6 +149,8 @@ class RuleSettings:
         require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
         require(self.output in OUTPUT_NAMES, "policy.output", f"must be one of {list(OUTPUT_NAMES)}, got {self.output!r}")
         require(self.update in UPDATE_NAMES, "rule.update", f"must be one of {list(UPDATE_NAMES)}, got {self.update!r}")
+        if self.form == 4 and self.output == "tanh":
+            warnings.warn(ABCD_TANH_WARNING, UserWarning, stacklevel=3)
         if self.update == "sync":
             require(self.state_reset in SYNC_RESETS, "rule.state_reset",
                     f"{self.state_reset!r} means nothing under rule.update=sync (a synapse's state is read one step after it is "
@@ -117,7 +161,14 @@ class RuleSettings:
 
     @property
     def n_weights(self) -> int:
+        """The genome's length; form 5's depends on the task (:meth:`size`), so it is refused here."""
+        require(self.form != 5, "rule", "abcd_synapse has 5 weights per policy synapse, so its genome's length depends on "
+                                        "the task; it runs on one task at a time")
         return rule_size(self.form, self.window)
+
+    def size(self, n_synapses: int) -> int:
+        """The genome's length on a policy of ``n_synapses`` synapses."""
+        return rule_size(self.form, self.window, n_synapses)
 
 
 # Every function below is generic (plasticrl.simd.generic): ``z`` left out, the arguments are float rows
@@ -372,11 +423,67 @@ def sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur, z=0.0):
 
 
 @njit(cache=True, error_model="numpy")
+def sweep_abcd(W, pre, post, r, w, per_synapse, modulated, z=0.0):
+    """The ABCD rules (forms 4/5) on every synapse, in memory order:
+    ``W[j, k] += (m * eta) * (((A * pre[k]) * post[j] + B * pre[k]) + C * post[j] + D)``, ``m = r`` when
+    ``modulated`` else 1; the coefficients shared (``w[0:5]``) or synapse ``j * n_in + k``'s
+    (``w[5 (j n_in + k) : ...]``). Reads no weight: in place is exact and the order means nothing."""
+    n_in = pre.shape[0]
+    g = r if modulated else splat(1.0, z)
+    a = ld(w, 0, z)
+    b = ld(w, 1, z)
+    c = ld(w, 2, z)
+    e = g * ld(w, 3, z)
+    dd = ld(w, 4, z)
+    for j in range(post.shape[0]):
+        q = ld(post, j, z)
+        for k in range(n_in):
+            idx = j * n_in + k
+            if per_synapse:
+                base = idx * 5
+                a = ld(w, base, z)
+                b = ld(w, base + 1, z)
+                c = ld(w, base + 2, z)
+                e = g * ld(w, base + 3, z)
+                dd = ld(w, base + 4, z)
+            p = ld(pre, k, z)
+            st(W, idx, ld(W, idx, z) + e * (a * p * q + b * p + c * q + dd))
+
+
+@njit(cache=True, error_model="numpy")
+def normalise_max_abs(W, z=0.0):
+    """``W /= max |W|`` (Najarro & Risi's per-layer normalisation; our policy is one layer). An all-zero ``W``
+    (nothing to scale; their division would make NaN) is left as it is."""
+    mx = splat(0.0, z)
+    for s in range(W.shape[0]):
+        v = fabs(ld(W, s, z))
+        mx = where(v > mx, v, mx)
+    mx = where(mx > 0.0, mx, splat(1.0, z))
+    for s in range(W.shape[0]):
+        st(W, s, ld(W, s, z) / mx)
+
+
+@njit(cache=True, error_model="numpy")
 def rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
-                Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, z=0.0, mc=0):
+                Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, mod, norm, z=0.0, mc=0):
     """One step of the rule on every synapse, after the action: Eq. 1/2's look-ahead, then the ordered
-    sweep (``SYNC`` false; returns the rule's state ``y`` after it) or the synchronous one (``Y``). The
+    sweep (``SYNC`` false; returns the rule's state ``y`` after it) or the synchronous one (``Y``), or the
+    ABCD sweep (forms 4/5; ``mod``: reward-modulated); then, with ``norm``, :func:`normalise_max_abs`. The
     scalar kernel and the lane kernel both call this; ``pre`` (:func:`presynaptic`) is already filled."""
+    if FORM >= 4:
+        sweep_abcd(W, pre, out, r, w, FORM == 5, mod, z)
+    else:
+        y = _eq_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
+                       Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, z, mc)
+    if norm:
+        normalise_max_abs(W, z)
+    return y
+
+
+@njit(cache=True, error_model="numpy")
+def _eq_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
+               Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, z=0.0, mc=0):
+    """Eq. 1/2/3's step (see :func:`rule_update`)."""
     if FORM != 3:
         lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n, z, mc)
     if SYNC:

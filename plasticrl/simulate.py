@@ -60,6 +60,8 @@ class RuleParams(NamedTuple):
     window: int  # Eq. 1's history length (1 for the other forms)
     init_weight: float
     reset_policy_state: bool  # o_{t-1} := 0 at each episode start
+    modulated: bool = False  # ABCD forms: the change times r_{t+1} (rule.modulation=reward)
+    normalise: bool = False  # W /= max|W| after every step's update (rule.normalise=max_abs)
 
 
 class KernelSpec(NamedTuple):
@@ -183,7 +185,8 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             if RESET == RESET_STEP:
                 y = 0.0
             y = rule_update(FORM, SYNC, RECUR, RESET == RESET_SYNAPSE, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre,
-                            out, pre_n, net_n, out_n, Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, rs, w, y)
+                            out, pre_n, net_n, out_n, Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, rs, w, y,
+                            rule.modulated, rule.normalise)
             if done or t >= max_steps:
                 break
             for k in range(n_in):
@@ -267,15 +270,16 @@ class Simulator:
         self.rows = order // n_in
         self.cols = order % n_in
         self.n_synapses = int(order.shape[0])
+        self.n_weights = rule.size(self.n_synapses)  # the genome's length (ABCD per synapse: 5 per synapse)
         self.spec = KernelSpec.of(task, rule)
         self.task_params = task.params
         self.rule_params = RuleParams(self.rows, self.cols, int(rule.window), float(rule.init_weight),
-                                      bool(rule.reset_policy_state))
+                                      bool(rule.reset_policy_state), rule.modulation == "reward", rule.normalise == "max_abs")
 
     def _weights(self, weights) -> np.ndarray:
         W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
-        require(W.shape[1] == self.rule.n_weights, "agent.weights",
-                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.rule.n_weights} weights, got {W.shape[1]}")
+        require(W.shape[1] == self.n_weights, "agent.weights",
+                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.n_weights} weights on {self.task.name}, got {W.shape[1]}")
         require(bool(np.all(np.isfinite(W))), "agent.weights", "must be finite numbers")
         return W
 

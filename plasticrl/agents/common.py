@@ -57,6 +57,7 @@ def rule_settings(cfg: DictConfig) -> RuleSettings:
         reset_policy_state=_flag(p.reset_state, "policy.reset_state"), init_weight=as_number(p.init_weight, "policy.init_weight"),
         output=str(p.output),
         update=str(r.get("update", "async")),  # an own rule config without the key: the paper's async update
+        modulation=str(r.get("modulation", "none")), normalise=str(r.get("normalise", "none")),
     )
 
 

@@ -277,7 +277,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     f_mode = OmegaConf.select(cfg, "task.fitness.mode", default="sampled")
     require(f_mode in FITNESS_MODES, "task.fitness.mode", f"must be one of {list(FITNESS_MODES)}, got {f_mode!r}")
     f_cap = config_int(cfg, "task.fitness.max_branches") if f_mode == "expected" else 64
-    make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng(0))  # validates optimizer.*
+    n_weights = rule.size(task.n_synapses)  # the genome's length (abcd_synapse: 5 per synapse of this task)
+    make_optimizer(cfg.optimizer, n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
     seed = int(cfg.seed)
     target = OmegaConf.select(cfg, "evolution.target", default=None)
@@ -299,7 +300,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         prog = Progress(f"evolving {cfg.optimizer.name} on {task.name}: generations", total, bool(cfg.evaluation.progress))
         while state["trial"] < n_evo:
             k = state["trial"]
-            opt = make_optimizer(cfg.optimizer, rule.n_weights, np.random.default_rng([seed, k]))
+            opt = make_optimizer(cfg.optimizer, n_weights, np.random.default_rng([seed, k]))
             if state["opt"] is not None:
                 opt.load_state_dict(state["opt"])
             fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k, f_mode, f_cap, target)
@@ -343,8 +344,10 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         f0, x0, k0 = max(state["gen0"], key=lambda t: t[0])
         fF, xF, kF = max(state["best"], key=lambda t: t[0])
         meta = dict(task=task.name, optimizer=str(cfg.optimizer.name), seed=seed)
-        save_rule(out / "rule_gen0.json", x0, rule.form, rule.window, fitness=f0, evolutionary_trial=k0, generation=0, **meta)
-        save_rule(out / "rule_final.json", xF, rule.form, rule.window, fitness=fF, evolutionary_trial=kF, generation=n_gen - 1, **meta)
+        save_rule(out / "rule_gen0.json", x0, rule.form, rule.window, fitness=f0, evolutionary_trial=k0, generation=0,
+                  n_synapses=task.n_synapses, **meta)
+        save_rule(out / "rule_final.json", xF, rule.form, rule.window, fitness=fF, evolutionary_trial=kF, generation=n_gen - 1,
+                  n_synapses=task.n_synapses, **meta)
         lines.append(f"training: best fitness generation 0 = {f0:.2f} (trial {k0}), best found = {fF:.2f} (trial {kF})")
         train_s = time.perf_counter() - t_start
         if kernel_s > 0:

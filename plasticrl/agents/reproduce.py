@@ -119,7 +119,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 lines.append(summary_line(df, task.name, part, spec.last, PAPER_COLUMN_FOR_AGENT.get(part, part)))
             elif part == "generalisation":
                 if not (d / "generalisation.parquet").exists():
-                    w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window)
+                    w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window,
+                                  n_synapses=gen_task.n_synapses)
                     gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress, spec.run)
                     df = run_test_phase(make_simulator(cfg, gen_task, rule), w, gspec, "rule_final", scratch=d / ".partial")
                     df["p"] = gen_task.level_of_episode(gen_episodes)[df["episode"].to_numpy()]

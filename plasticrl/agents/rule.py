@@ -30,7 +30,7 @@ def rule_weights(cfg: DictConfig, task: Task, rule: RuleSettings) -> tuple[np.nd
     if src == "paper":
         w, label = paper_weights(task.name, rule), "rule_paper"
     else:
-        w, label = load_rule(src, rule.form, rule.window), "rule_file"
+        w, label = load_rule(src, rule.form, rule.window, n_synapses=task.n_synapses), "rule_file"
     return w, str(cfg.agent.label or label)
 
 

@@ -45,6 +45,11 @@ class Task:
         return int(self.obs_idx.shape[0])
 
     @property
+    def n_synapses(self) -> int:
+        """The policy's synapses: ``n_actions`` outputs times ``obs_dim + 1 + n_actions`` inputs (Section 2.1)."""
+        return int(self.n_actions) * (self.obs_dim + 1 + int(self.n_actions))
+
+    @property
     def params(self) -> core.TaskParams:
         """The kernels' view of this task (one flat, read-only tuple of arrays and scalars)."""
         return core.TaskParams(int(self.family_id), self.levels, int(self.block), int(self.max_steps), self.obs_idx,

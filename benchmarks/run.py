@@ -19,7 +19,7 @@ import time
 
 from harness import ROOT
 
-SECTIONS = ("trial", "population", "lanes", "paths", "memo", "sync", "sarsa", "evolution")
+SECTIONS = ("trial", "population", "lanes", "paths", "memo", "sync", "abcd", "sarsa", "evolution")
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,204 @@
+"""The families grid (``plasticrl +experiment=families``, issue 22): rule form x optimiser x task x seed.
+
+* :func:`summarise_cell` — one row per run folder ``<task>/<rule>/<optimizer>/s<seed>/``: the fitness
+  evaluations it spent, its training fitness (the best rule's), the test median of ``rule_gen0`` and
+  ``rule_final`` (the median over test trials of each trial's mean return over the last ``evaluation.last``
+  episodes) and the command that makes the cell;
+* :func:`collect` — those rows for a sweep root, in a fixed order (``cells.csv``);
+* :func:`families_table` — task x rule x optimiser: the test median as median [min, max] over seeds;
+* :func:`figure` — test return against fitness evaluations (``rule_gen0`` after generation 0's evaluations,
+  ``rule_final`` after all of them; median over seeds), beside the training curves;
+* ``python -m plasticrl.report.families ROOT [--out DIR] [--doc docs/families.md]``.
+
+Everything is read from parquet and YAML (``OmegaConf.load``); nothing executes. ``cells.csv`` is small and is
+what ``docs/results/families/`` commits; the table and figure are redrawn from it and the training curves
+(``curves.csv``, also committed).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..io import read_table
+from ..stats import per_trial_means
+from .tables import format_number, to_markdown
+
+RULES = ("eq3", "abcd", "abcd_mod", "abcd_synapse")
+OPTIMIZERS = ("cosyne", "cmaes", "openai_es")
+TASKS = ("mountain_car", "acrobot")
+#: ``cells.csv``'s columns (the issue's first eight, then what the figure needs)
+CELL_COLUMNS = ("task", "rule", "optimizer", "seed", "evaluations", "train_fitness", "test_median", "command",
+                "evaluations_gen0", "test_median_gen0", "n_weights", "evolution_trials", "generations", "population",
+                "test_trials", "test_episodes", "wall_s")
+CURVE_COLUMNS = ("task", "rule", "optimizer", "seed", "trial", "generation", "evaluations", "best_ever")
+_DROP = ("hydra.", "hydra/", "+experiment=families", "evaluation.progress=", "threads=", "task=", "rule=", "optimizer=",
+         "seed=")
+
+
+def cell_command(run_dir: Path, task: str, rule: str, optimizer: str, seed: int) -> str:
+    """``plasticrl +experiment=families task=.. rule=.. optimizer=.. seed=..`` with the run's other overrides
+    (``.hydra/overrides.yaml``: the budget) and its folder (the preset is a sweep: a single cell needs
+    ``hydra.mode=RUN`` and its run directory)."""
+    path = Path(run_dir) / ".hydra" / "overrides.yaml"
+    extra = []
+    if path.exists():
+        from omegaconf import OmegaConf
+
+        extra = [str(o) for o in OmegaConf.load(path) if not str(o).startswith(_DROP)]
+    return " ".join(["plasticrl", "+experiment=families", f"task={task}", f"rule={rule}", f"optimizer={optimizer}",
+                     f"seed={seed}", *extra, "hydra.mode=RUN", f"hydra.run.dir={run_dir}"])
+
+
+def _test_median(online: pd.DataFrame, agent: str, last: int) -> float:
+    rows = online[online["agent"].astype(str) == agent]
+    return float(per_trial_means(rows, last)["mean_return"].median()) if len(rows) else float("nan")
+
+
+def summarise_cell(run_dir: Path, task: str, rule: str, optimizer: str, seed: int) -> tuple[dict, pd.DataFrame] | None:
+    """The cell's row and its training curve (best-ever fitness against cumulative evaluations, per evolutionary
+    trial), or None while the cell has not finished."""
+    import json
+
+    from omegaconf import OmegaConf
+
+    d = Path(run_dir)
+    if not ((d / "online.parquet").exists() and (d / "evolution.parquet").exists() and (d / "rule_final.json").exists()):
+        return None
+    cfg = OmegaConf.load(d / ".hydra" / "config.yaml") if (d / ".hydra" / "config.yaml").exists() else None
+    last = int(cfg.evaluation.last) if cfg is not None else 200
+    evo, online = read_table(d / "evolution.parquet"), read_table(d / "online.parquet")
+    final = json.loads((d / "rule_final.json").read_text())
+    evo = evo.sort_values(["trial", "generation"])
+    n_trials = int(evo["trial"].nunique())
+    g0 = evo[evo["generation"] == 0]
+    row = dict(task=task, rule=rule, optimizer=optimizer, seed=int(seed), evaluations=int(evo["evaluations"].sum()),
+               train_fitness=float(final["fitness"]), test_median=_test_median(online, "rule_final", last),
+               command=cell_command(d, task, rule, optimizer, seed), evaluations_gen0=int(g0["evaluations"].sum()),
+               test_median_gen0=_test_median(online, "rule_gen0", last), n_weights=len(final["weights"]),
+               evolution_trials=n_trials, generations=int(evo["generation"].max()) + 1,
+               population=int(cfg.optimizer.population) if cfg is not None else -1,
+               test_trials=int(online[online["agent"].astype(str) == "rule_final"]["trial"].nunique()),
+               test_episodes=int(online["episode"].max()) + 1, wall_s=float(evo["wall_s"].sum()))
+    # the trials run one after another: the curve's x is the evaluations spent so far in the whole cell
+    curve = evo[["trial", "generation", "evaluations", "best_ever"]].copy()
+    curve["evaluations"] = curve["evaluations"].cumsum()
+    curve["best_ever"] = curve.groupby("trial")["best_ever"].cummax()
+    for k, v in (("task", task), ("rule", rule), ("optimizer", optimizer), ("seed", int(seed))):
+        curve[k] = v
+    return row, curve[list(CURVE_COLUMNS)]
+
+
+def collect(root: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every finished cell under ``root`` (``<task>/<rule>/<optimizer>/s<seed>/``): ``(cells, curves)``."""
+    rows, curves = [], []
+    for online in sorted(Path(root).glob("*/*/*/s*/online.parquet")):
+        d = online.parent
+        got = summarise_cell(d, d.parent.parent.parent.name, d.parent.parent.name, d.parent.name, int(d.name[1:]))
+        if got is not None:
+            rows.append(got[0])
+            curves.append(got[1])
+    cells = pd.DataFrame(rows, columns=list(CELL_COLUMNS))
+    order = {n: i for i, n in enumerate(TASKS + RULES + OPTIMIZERS)}
+    if len(cells):
+        cells = cells.sort_values(["task", "rule", "optimizer", "seed"], key=lambda s: s.map(order) if s.dtype == object else s)
+    curves = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=list(CURVE_COLUMNS))
+    return cells.reset_index(drop=True), curves
+
+
+def _spread(values: pd.Series) -> str:
+    v = values.dropna()
+    if not len(v):
+        return "-"
+    if len(v) == 1:
+        return format_number(float(v.iloc[0]))
+    return f"{format_number(float(v.median()))} [{format_number(float(v.min()))}, {format_number(float(v.max()))}]"
+
+
+def families_table(cells: pd.DataFrame, column: str = "test_median") -> str:
+    """Per task: rule (rows) x optimiser (columns), ``column``'s median [min, max] over seeds (n seeds noted)."""
+    parts = []
+    for task in [t for t in TASKS if t in set(cells["task"])]:
+        sub = cells[cells["task"] == task]
+        head = ["rule"] + [o for o in OPTIMIZERS if o in set(sub["optimizer"])]
+        rows = []
+        for rule in [r for r in RULES if r in set(sub["rule"])]:
+            r = sub[sub["rule"] == rule]
+            rows.append([rule] + [_spread(r[r["optimizer"] == o][column]) + f" (n={int((r['optimizer'] == o).sum())})"
+                                  for o in head[1:]])
+        parts.append(f"**{task}**\n\n" + to_markdown(pd.DataFrame(rows, columns=head)))
+    return "\n\n".join(parts)
+
+
+def figure(cells: pd.DataFrame, curves: pd.DataFrame, path: Path) -> Path:
+    """Per task, two panels: test return (median over seeds of each cell's test median) at generation 0's
+    evaluations and at the end, per rule (colour) and optimiser (line style); and the training curves (median
+    best-ever fitness over seeds against cumulative evaluations)."""
+    from .figures import new_figure, save_figure
+
+    tasks = [t for t in TASKS if t in set(cells["task"])]
+    fig = new_figure((11, 4.2 * max(1, len(tasks))))
+    colours = dict(zip(RULES, ("black", "tab:blue", "tab:orange", "tab:green")))
+    styles = dict(zip(OPTIMIZERS, ("-", "--", ":")))
+    for i, task in enumerate(tasks):
+        ax_t = fig.add_subplot(len(tasks), 2, 2 * i + 1)
+        ax_c = fig.add_subplot(len(tasks), 2, 2 * i + 2)
+        for (rule, opt), g in cells[cells["task"] == task].groupby(["rule", "optimizer"]):
+            x = [g["evaluations_gen0"].median(), g["evaluations"].median()]
+            y = [g["test_median_gen0"].median(), g["test_median"].median()]
+            ax_t.plot(x, y, marker="o", color=colours.get(rule), linestyle=styles.get(opt), label=f"{rule} / {opt}")
+            c = curves[(curves["task"] == task) & (curves["rule"] == rule) & (curves["optimizer"] == opt)]
+            if len(c):
+                m = c.groupby(["trial", "generation"]).agg(evaluations=("evaluations", "median"), best=("best_ever", "median"))
+                ax_c.plot(m["evaluations"], m["best"], color=colours.get(rule), linestyle=styles.get(opt), lw=1)
+        ax_t.set_xscale("log")
+        ax_t.set_xlabel("fitness evaluations (log)")
+        ax_t.set_ylabel("test return (median of test medians)")
+        ax_t.set_title(f"{task}: tested rules (gen 0 best, final best)", fontsize=9)
+        ax_c.set_xlabel("fitness evaluations")
+        ax_c.set_ylabel("training fitness (best so far, per trial)")
+        ax_c.set_title(f"{task}: training", fontsize=9)
+        if i == 0:
+            ax_t.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def write_families(root: Path, out: Path) -> Path:
+    """``cells.csv`` and ``curves.csv`` of the cells under ``root``, into ``out``; returns the cells' path."""
+    cells, curves = collect(root)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cells.to_csv(out / "cells.csv", index=False, float_format="%.6g")
+    curves.to_csv(out / "curves.csv", index=False, float_format="%.6g")
+    return out / "cells.csv"
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m plasticrl.report.families", description="the families grid's tables")
+    ap.add_argument("root", help="the sweep folder (outputs/families), or a folder holding cells.csv and curves.csv")
+    ap.add_argument("--out", help="where cells.csv, curves.csv go (default: ROOT)")
+    ap.add_argument("--figure", help="also draw the figure to this path (PNG)")
+    args = ap.parse_args(argv)
+    root = Path(args.root)
+    if (root / "cells.csv").exists() and not any(root.glob("*/*/*/s*")):
+        cells, curves = pd.read_csv(root / "cells.csv"), pd.read_csv(root / "curves.csv")
+    else:
+        path = write_families(root, Path(args.out) if args.out else root)
+        cells, curves = pd.read_csv(path), pd.read_csv(path.parent / "curves.csv")
+        print(f"wrote {path} ({len(cells)} cells)")
+    print(families_table(cells))
+    if args.figure:
+        print(f"wrote {figure(cells, curves, Path(args.figure))}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
+
+__all__ = ["collect", "families_table", "figure", "summarise_cell", "write_families", "np"]

@@ -29,6 +29,7 @@ POLE = ["optimizer.cma_iterations=2"]
     ("acrobot", "cosyne", []), ("cart_pole", "cma_cosyne", ["task.max_steps=300", *POLE]), ("mountain_car", "cmaes", []),
     ("acrobot", "openai_es", []),
     ("cart_pole", "cma_cosyne", ["task.max_steps=40", "evolution.trials=3", *POLE]),  # trials stop at evolution.target
+    ("mountain_car", "cmaes", ["rule=abcd_synapse", "task.max_steps=100"]),  # a 75-weight genome (5 per synapse)
 ])
 def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt, extra):
     cfg = compose_cfg(f"task={task}", f"optimizer={opt}", *SMALL, *extra)

@@ -4,7 +4,7 @@ import numpy as np
 
 import plasticrl
 from plasticrl.cli import sweep_jobs
-from plasticrl.report.families import collect, families_table
+from plasticrl.report.families import budget_line, collect, evaluations_to_best, families_table
 from plasticrl.stats import per_trial_means
 
 from .conftest import compose_cfg
@@ -36,5 +36,12 @@ def test_a_cell_is_summarised_from_its_tables(tmp_path):
     assert row.test_median == per_trial_means(final, 2)["mean_return"].median()
     assert row.train_fitness == max(run.evolution.best_ever)
     assert row.command.startswith("plasticrl +experiment=families task=mountain_car rule=abcd_synapse optimizer=cosyne seed=1")
-    assert list(curves.evaluations) == [6, 12, 18, 24] and np.all(np.diff(curves.best_ever[:2]) >= 0)
+    assert list(curves.evaluations) == [6, 12, 18, 24] and list(curves.trial_evaluations) == [6, 12, 6, 12]
+    assert np.all(np.diff(curves.best_ever[:2]) >= 0)
     assert "abcd_synapse" in families_table(cells) and "(n=1)" in families_table(cells)
+    ev = evaluations_to_best(curves)
+    assert len(ev) == 2 and set(ev.evaluations_to_best) <= {6, 12}
+    for t, g in curves.groupby("trial"):  # the first generation whose best-ever is the trial's best
+        first = g.trial_evaluations[g.best_ever == g.best_ever.max()].min()
+        assert ev[ev.trial == t].evaluations_to_best.iloc[0] == first
+    assert "2 trials x 2 generations x population 6 = 24 fitness evaluations" in budget_line(cells)

@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import paper
-from . import study
+from . import families, study
 from .study import choice_markdown, readings_markdown, readings_table
 from .tables import format_number, format_spread, to_markdown
 
@@ -149,6 +149,7 @@ GENERATORS = {
     "study/choice": _choice,
     "study/cells": _cells_listing,
     "sync/study": _sync_table,
+    **families.GENERATED,
 }
 
 

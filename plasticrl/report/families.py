@@ -33,7 +33,7 @@ TASKS = ("mountain_car", "acrobot")
 CELL_COLUMNS = ("task", "rule", "optimizer", "seed", "evaluations", "train_fitness", "test_median", "command",
                 "evaluations_gen0", "test_median_gen0", "n_weights", "evolution_trials", "generations", "population",
                 "test_trials", "test_episodes", "wall_s")
-CURVE_COLUMNS = ("task", "rule", "optimizer", "seed", "trial", "generation", "evaluations", "best_ever")
+CURVE_COLUMNS = ("task", "rule", "optimizer", "seed", "trial", "generation", "evaluations", "trial_evaluations", "best_ever")
 _DROP = ("hydra.", "hydra/", "+experiment=families", "evaluation.progress=", "threads=", "task=", "rule=", "optimizer=",
          "seed=")
 
@@ -79,11 +79,12 @@ def summarise_cell(run_dir: Path, task: str, rule: str, optimizer: str, seed: in
                command=cell_command(d, task, rule, optimizer, seed), evaluations_gen0=int(g0["evaluations"].sum()),
                test_median_gen0=_test_median(online, "rule_gen0", last), n_weights=len(final["weights"]),
                evolution_trials=n_trials, generations=int(evo["generation"].max()) + 1,
-               population=int(cfg.optimizer.population) if cfg is not None else -1,
+               population=int(g0["evaluations"].iloc[0]),  # every optimiser here evaluates its population per generation
                test_trials=int(online[online["agent"].astype(str) == "rule_final"]["trial"].nunique()),
                test_episodes=int(online["episode"].max()) + 1, wall_s=float(evo["wall_s"].sum()))
     # the trials run one after another: the curve's x is the evaluations spent so far in the whole cell
     curve = evo[["trial", "generation", "evaluations", "best_ever"]].copy()
+    curve["trial_evaluations"] = curve.groupby("trial")["evaluations"].cumsum()
     curve["evaluations"] = curve["evaluations"].cumsum()
     curve["best_ever"] = curve.groupby("trial")["best_ever"].cummax()
     for k, v in (("task", task), ("rule", rule), ("optimizer", optimizer), ("seed", int(seed))):
@@ -130,6 +131,71 @@ def families_table(cells: pd.DataFrame, column: str = "test_median") -> str:
                                   for o in head[1:]])
         parts.append(f"**{task}**\n\n" + to_markdown(pd.DataFrame(rows, columns=head)))
     return "\n\n".join(parts)
+
+
+def rule_tests(cells: pd.DataFrame) -> str:
+    """Per task: Eq. 3 against each linear rule, one observation per run (a run's test median), Mann–Whitney U
+    two-sided, over every optimiser's runs pooled and per optimiser. ``U_eq3`` near ``n_eq3 * n_other`` means Eq. 3
+    is higher."""
+    from ..stats import mann_whitney
+
+    rows = []
+    for task in [t for t in TASKS if t in set(cells["task"])]:
+        sub = cells[cells["task"] == task]
+        eq3 = sub[sub["rule"] == "eq3"]
+        for rule in [r for r in RULES[1:] if r in set(sub["rule"])]:
+            other = sub[sub["rule"] == rule]
+            for opt in ("all",) + tuple(o for o in OPTIMIZERS if o in set(sub["optimizer"])):
+                a = eq3 if opt == "all" else eq3[eq3["optimizer"] == opt]
+                b = other if opt == "all" else other[other["optimizer"] == opt]
+                u, p = mann_whitney(a["test_median"], b["test_median"])
+                rows.append({"task": task, "eq3 vs": rule, "optimizer": opt, "runs": f"{len(a)} vs {len(b)}",
+                             "eq3 median": format_number(float(a["test_median"].median())) if len(a) else "-",
+                             "other median": format_number(float(b["test_median"].median())) if len(b) else "-",
+                             "U_eq3": "-" if np.isnan(u) else f"{u:g}", "p": "-" if np.isnan(p) else f"{p:.3g}"})
+    return to_markdown(pd.DataFrame(rows))
+
+
+def evaluations_to_best(curves: pd.DataFrame) -> pd.DataFrame:
+    """Per cell and evolutionary trial: the evaluations (within the trial) at which its best-ever fitness first
+    reached the trial's final best."""
+    out = []
+    for key, g in curves.groupby(["task", "rule", "optimizer", "seed", "trial"]):
+        g = g.sort_values("generation")
+        hit = g["trial_evaluations"][g["best_ever"].to_numpy() >= g["best_ever"].max()].iloc[0]
+        out.append(dict(zip(["task", "rule", "optimizer", "seed", "trial"], key), evaluations_to_best=int(hit),
+                        best=float(g["best_ever"].max())))
+    return pd.DataFrame(out)
+
+
+def optimiser_table(cells: pd.DataFrame, curves: pd.DataFrame) -> str:
+    """Per task and optimiser, over every rule and seed: the test median's median [min, max], how many runs beat the
+    task's gen-0 level of the same run, and the median evaluations a trial needed to reach its own best."""
+    ev = evaluations_to_best(curves) if len(curves) else pd.DataFrame(columns=["task", "optimizer", "evaluations_to_best"])
+    rows = []
+    for task in [t for t in TASKS if t in set(cells["task"])]:
+        for opt in [o for o in OPTIMIZERS if o in set(cells["optimizer"])]:
+            c = cells[(cells["task"] == task) & (cells["optimizer"] == opt)]
+            e = ev[(ev["task"] == task) & (ev["optimizer"] == opt)]
+            rows.append({"task": task, "optimizer": opt, "runs": len(c), "test median over runs": _spread(c["test_median"]),
+                         "runs improved on gen 0": f"{int((c['test_median'] > c['test_median_gen0']).sum())}/{len(c)}",
+                         "evaluations to a trial's best (median)": f"{float(e['evaluations_to_best'].median()):.0f}" if len(e) else "-"})
+    return to_markdown(pd.DataFrame(rows))
+
+
+def budget_line(cells: pd.DataFrame) -> str:
+    """What the committed cells ran: budget per cell against the paper's 10 x 100 x 200 and 30 x 1000."""
+    if not len(cells):
+        return "no cells"
+    b = cells[["evolution_trials", "generations", "population", "test_trials", "test_episodes"]].drop_duplicates()
+    parts = []
+    for _, r in b.iterrows():
+        ev = int(r.evolution_trials * r.generations * r.population)
+        parts.append(f"{int(r.evolution_trials)} trials x {int(r.generations)} generations x population {int(r.population)} = "
+                     f"{ev:,} fitness evaluations per cell ({100 * ev / 200_000:.3g}% of the paper's 10 x 100 x 200 = 200,000), "
+                     f"tested {int(r.test_trials)} x {int(r.test_episodes)}")
+    seeds = sorted(set(int(s) for s in cells["seed"]))
+    return "; ".join(parts) + f"; {len(cells)} cells, seeds {', '.join(map(str, seeds))}"
 
 
 def figure(cells: pd.DataFrame, curves: pd.DataFrame, path: Path) -> Path:
@@ -201,4 +267,20 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 
-__all__ = ["collect", "families_table", "figure", "summarise_cell", "write_families", "np"]
+def cells_of(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The committed summaries ``docs/results/families/{cells,curves}.csv``."""
+    d = Path(results) / "families"
+    return pd.read_csv(d / "cells.csv"), pd.read_csv(d / "curves.csv")
+
+
+#: The generated blocks of docs/families.md (plasticrl.report.docs draws them from the committed summaries)
+GENERATED = {
+    "families/budget": lambda res: budget_line(cells_of(res)[0]),
+    "families/table": lambda res: families_table(cells_of(res)[0]),
+    "families/train": lambda res: families_table(cells_of(res)[0], "train_fitness"),
+    "families/tests": lambda res: rule_tests(cells_of(res)[0]),
+    "families/optimisers": lambda res: optimiser_table(*cells_of(res)),
+}
+
+__all__ = ["GENERATED", "collect", "families_table", "figure", "optimiser_table", "rule_tests", "summarise_cell",
+           "write_families"]

@@ -201,7 +201,7 @@ def budget_line(cells: pd.DataFrame) -> str:
 def figure(cells: pd.DataFrame, curves: pd.DataFrame, path: Path) -> Path:
     """Per task, two panels: test return (median over seeds of each cell's test median) at generation 0's
     evaluations and at the end, per rule (colour) and optimiser (line style); and the training curves (median
-    best-ever fitness over seeds against cumulative evaluations)."""
+    over seeds of the best fitness found so far in the cell against the evaluations it spent)."""
     from .figures import new_figure, save_figure
 
     tasks = [t for t in TASKS if t in set(cells["task"])]
@@ -216,15 +216,16 @@ def figure(cells: pd.DataFrame, curves: pd.DataFrame, path: Path) -> Path:
             y = [g["test_median_gen0"].median(), g["test_median"].median()]
             ax_t.plot(x, y, marker="o", color=colours.get(rule), linestyle=styles.get(opt), label=f"{rule} / {opt}")
             c = curves[(curves["task"] == task) & (curves["rule"] == rule) & (curves["optimizer"] == opt)]
-            if len(c):
-                m = c.groupby(["trial", "generation"]).agg(evaluations=("evaluations", "median"), best=("best_ever", "median"))
-                ax_c.plot(m["evaluations"], m["best"], color=colours.get(rule), linestyle=styles.get(opt), lw=1)
+            if len(c):  # the best fitness found so far in the cell (all its trials), median over seeds
+                c = c.sort_values(["seed", "evaluations"]).assign(best=lambda d: d.groupby("seed")["best_ever"].cummax())
+                m = c.groupby("evaluations")["best"].median()
+                ax_c.plot(m.index, m.to_numpy(), color=colours.get(rule), linestyle=styles.get(opt), lw=1)
         ax_t.set_xscale("log")
         ax_t.set_xlabel("fitness evaluations (log)")
         ax_t.set_ylabel("test return (median of test medians)")
         ax_t.set_title(f"{task}: tested rules (gen 0 best, final best)", fontsize=9)
         ax_c.set_xlabel("fitness evaluations")
-        ax_c.set_ylabel("training fitness (best so far, per trial)")
+        ax_c.set_ylabel("training fitness (best found so far)")
         ax_c.set_title(f"{task}: training", fontsize=9)
         if i == 0:
             ax_t.legend(fontsize=6, ncol=2)

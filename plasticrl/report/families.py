@@ -104,7 +104,7 @@ def collect(root: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
     cells = pd.DataFrame(rows, columns=list(CELL_COLUMNS))
     order = {n: i for i, n in enumerate(TASKS + RULES + OPTIMIZERS)}
     if len(cells):
-        cells = cells.sort_values(["task", "rule", "optimizer", "seed"], key=lambda s: s.map(order) if s.dtype == object else s)
+        cells = cells.sort_values(["task", "rule", "optimizer", "seed"], key=lambda s: s if s.name == "seed" else s.map(order))
     curves = pd.concat(curves, ignore_index=True) if curves else pd.DataFrame(columns=list(CURVE_COLUMNS))
     return cells.reset_index(drop=True), curves
 

@@ -45,3 +45,20 @@ def test_a_cell_is_summarised_from_its_tables(tmp_path):
         first = g.trial_evaluations[g.best_ever == g.best_ever.max()].min()
         assert ev[ev.trial == t].evaluations_to_best.iloc[0] == first
     assert "2 trials x 2 generations x population 6 = 24 fitness evaluations" in budget_line(cells)
+
+
+def test_every_committed_cell_is_what_its_command_makes():
+    """Each row of docs/results/families/cells.csv names the command that makes it: composing it (less the hydra
+    keys, which shape no number) gives the run id the row's tables carry."""
+    import pandas as pd
+
+    from plasticrl.agents.common import run_id
+
+    from .conftest import ROOT
+
+    cells = pd.read_csv(ROOT / "docs" / "results" / "families" / "cells.csv")
+    assert len(cells) >= 24 and set(cells["rule"]) == {"eq3", "abcd", "abcd_mod", "abcd_synapse"}
+    wrong = [row.command for row in cells.itertuples()
+             if run_id(compose_cfg(*[o for o in row.command.split()[1:] if not o.startswith("hydra.")])) != row.run]
+    assert wrong == []
+    assert (cells["evaluations"] == cells["evolution_trials"] * cells["generations"] * cells["population"]).all()

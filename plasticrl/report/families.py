@@ -32,7 +32,7 @@ TASKS = ("mountain_car", "acrobot")
 #: ``cells.csv``'s columns (the issue's first eight, then what the figure needs)
 CELL_COLUMNS = ("task", "rule", "optimizer", "seed", "evaluations", "train_fitness", "test_median", "command",
                 "evaluations_gen0", "test_median_gen0", "n_weights", "evolution_trials", "generations", "population",
-                "test_trials", "test_episodes", "wall_s")
+                "test_trials", "test_episodes", "wall_s", "run")
 CURVE_COLUMNS = ("task", "rule", "optimizer", "seed", "trial", "generation", "evaluations", "trial_evaluations", "best_ever")
 _DROP = ("hydra.", "hydra/", "+experiment=families", "evaluation.progress=", "threads=", "task=", "rule=", "optimizer=",
          "seed=")
@@ -81,7 +81,8 @@ def summarise_cell(run_dir: Path, task: str, rule: str, optimizer: str, seed: in
                evolution_trials=n_trials, generations=int(evo["generation"].max()) + 1,
                population=int(g0["evaluations"].iloc[0]),  # every optimiser here evaluates its population per generation
                test_trials=int(online[online["agent"].astype(str) == "rule_final"]["trial"].nunique()),
-               test_episodes=int(online["episode"].max()) + 1, wall_s=float(evo["wall_s"].sum()))
+               test_episodes=int(online["episode"].max()) + 1, wall_s=float(evo["wall_s"].sum()),
+               run=str(online["run"].astype(str).iloc[0]))
     # the trials run one after another: the curve's x is the evaluations spent so far in the whole cell
     curve = evo[["trial", "generation", "evaluations", "best_ever"]].copy()
     curve["trial_evaluations"] = curve.groupby("trial")["evaluations"].cumsum()

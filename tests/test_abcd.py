@@ -147,3 +147,18 @@ def test_evolve_abcd_synapse_end_to_end(tmp_path, optimizer):
     with pytest.raises(ConfigError, match="agent.weights"):  # a mountain car genome on acrobot (18 synapses)
         plasticrl.test_rule(str(tmp_path / "rule_final.json"), "acrobot", trials=1, episodes=1, progress=False,
                             rule="abcd_synapse")
+
+
+def test_one_rule_across_tasks_refuses_a_per_synapse_genome(tmp_path):
+    """agent=general (one rule for several tasks) and a rule file tested on other tasks: one-line errors."""
+    from plasticrl.experiment import prepare
+    from plasticrl.io import load_rule, save_rule
+
+    with pytest.raises(ConfigError, match="one task at a time"):
+        prepare(compose_cfg("+experiment=general", "rule=abcd_synapse", "policy.output=winner"))
+    save_rule(tmp_path / "r.json", np.zeros(75), 5, 1, n_synapses=15)
+    with pytest.raises(ConfigError, match="tested on that task only"):
+        load_rule(str(tmp_path / "r.json"), 5, 1)
+    with pytest.raises(ConfigError, match="needs 90 on a policy of 18 synapses"):
+        load_rule(str(tmp_path / "r.json"), 5, 1, n_synapses=18)
+    assert load_rule(str(tmp_path / "r.json"), 5, 1, n_synapses=15).shape == (75,)

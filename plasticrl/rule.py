@@ -149,8 +149,6 @@ class RuleSettings:
         require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
         require(self.output in OUTPUT_NAMES, "policy.output", f"must be one of {list(OUTPUT_NAMES)}, got {self.output!r}")
         require(self.update in UPDATE_NAMES, "rule.update", f"must be one of {list(UPDATE_NAMES)}, got {self.update!r}")
-        if self.form == 4 and self.output == "tanh":
-            warnings.warn(ABCD_TANH_WARNING, UserWarning, stacklevel=3)
         if self.update == "sync":
             require(self.state_reset in SYNC_RESETS, "rule.state_reset",
                     f"{self.state_reset!r} means nothing under rule.update=sync (a synapse's state is read one step after it is "

@@ -17,6 +17,7 @@ family, rule form, argmax, pre-synaptic reading, state reset, output layer, asyn
 so no step tests them.
 """
 
+import warnings
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -31,6 +32,7 @@ from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_bes
                      tie_pick)
 from .rng import stream_seed
 from .rule import (
+    ABCD_TANH_WARNING,
     PRE_NAMES,
     RESET_EPISODE,
     RESET_NAMES,
@@ -260,6 +262,8 @@ class Simulator:
     def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64,
                  kernel: str = DEFAULT_KERNEL):
         require(kernel in KERNELS, "evaluation.kernel", f"must be one of {list(KERNELS)}, got {kernel!r}")
+        if rule.form == 4 and rule.output == "tanh":  # a legal but degenerate run: said when it runs, not at the check
+            warnings.warn(ABCD_TANH_WARNING, UserWarning, stacklevel=2)
         self.task = task
         self.rule = rule
         self.memo = bool(memo)

@@ -66,11 +66,11 @@ def test_abcd_change_closed_forms():
     pre, post = np.array([0.5, -1.0, 1.0]), np.array([0.25, -0.5])
     A, B, C, eta, D = 0.3, -0.7, 1.1, 0.5, -0.2
     coef = np.broadcast_to(np.array([A, B, C, eta, D]), (2, 3, 5))
-    dW = _abcd_change(RuleSettings(form=4, output="winner"), coef, pre, post, rs=-1.0)
+    dW = _abcd_change(RuleSettings(form=4), coef, pre, post, rs=-1.0)
     assert dW[1, 0] == pytest.approx(eta * (A * 0.5 * -0.5 + B * 0.5 + C * -0.5 + D))
-    mod = _abcd_change(RuleSettings(form=4, modulation="reward", output="winner"), coef, pre, post, rs=-0.5)
+    mod = _abcd_change(RuleSettings(form=4, modulation="reward"), coef, pre, post, rs=-0.5)
     np.testing.assert_allclose(mod, -0.5 * dW)
-    assert not _abcd_change(RuleSettings(form=4, modulation="reward", output="winner"), coef, pre, post, rs=0.0).any()
+    assert not _abcd_change(RuleSettings(form=4, modulation="reward"), coef, pre, post, rs=0.0).any()
 
 
 def test_one_step_of_the_kernel_by_hand():
@@ -94,9 +94,9 @@ def test_shared_abcd_under_tanh_cannot_break_the_tie():
     """All weights start at 1.0: under policy.output=tanh every output row gets the same change, forever, so every
     action is a tie (the warning's claim); a per-synapse rule breaks it."""
     task = plasticrl.make_task("mountain_car", max_steps=200)
+    shared = RuleSettings(form=4, normalise="max_abs")
     with pytest.warns(UserWarning, match="identical"):
-        shared = RuleSettings(form=4, normalise="max_abs")
-    sim = Simulator(task, shared, memo=False, kernel="scalar", max_ties=400)
+        sim = Simulator(task, shared, memo=False, kernel="scalar", max_ties=400)
     w = _weights(sim, 2)
     jobs = sim.run_jobs(w, [0], [0], [0], 1, 3)
     assert jobs.n_logs[0] == -1 or jobs.n_logs[0] == jobs.steps[0, 0]  # a tie at every step

@@ -17,6 +17,7 @@ family, rule form, argmax, pre-synaptic reading, state reset, output layer, asyn
 so no step tests them.
 """
 
+import warnings
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -31,6 +32,7 @@ from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_bes
                      tie_pick)
 from .rng import stream_seed
 from .rule import (
+    ABCD_TANH_WARNING,
     PRE_NAMES,
     RESET_EPISODE,
     RESET_NAMES,
@@ -60,6 +62,8 @@ class RuleParams(NamedTuple):
     window: int  # Eq. 1's history length (1 for the other forms)
     init_weight: float
     reset_policy_state: bool  # o_{t-1} := 0 at each episode start
+    modulated: bool = False  # ABCD forms: the change times r_{t+1} (rule.modulation=reward)
+    normalise: bool = False  # W /= max|W| after every step's update (rule.normalise=max_abs)
 
 
 class KernelSpec(NamedTuple):
@@ -183,7 +187,8 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             if RESET == RESET_STEP:
                 y = 0.0
             y = rule_update(FORM, SYNC, RECUR, RESET == RESET_SYNAPSE, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre,
-                            out, pre_n, net_n, out_n, Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, rs, w, y)
+                            out, pre_n, net_n, out_n, Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, rs, w, y,
+                            rule.modulated, rule.normalise)
             if done or t >= max_steps:
                 break
             for k in range(n_in):
@@ -257,6 +262,8 @@ class Simulator:
     def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64,
                  kernel: str = DEFAULT_KERNEL):
         require(kernel in KERNELS, "evaluation.kernel", f"must be one of {list(KERNELS)}, got {kernel!r}")
+        if rule.form == 4 and rule.output == "tanh":  # a legal but degenerate run: said when it runs, not at the check
+            warnings.warn(ABCD_TANH_WARNING, UserWarning, stacklevel=2)
         self.task = task
         self.rule = rule
         self.memo = bool(memo)
@@ -267,15 +274,16 @@ class Simulator:
         self.rows = order // n_in
         self.cols = order % n_in
         self.n_synapses = int(order.shape[0])
+        self.n_weights = rule.size(self.n_synapses)  # the genome's length (ABCD per synapse: 5 per synapse)
         self.spec = KernelSpec.of(task, rule)
         self.task_params = task.params
         self.rule_params = RuleParams(self.rows, self.cols, int(rule.window), float(rule.init_weight),
-                                      bool(rule.reset_policy_state))
+                                      bool(rule.reset_policy_state), rule.modulation == "reward", rule.normalise == "max_abs")
 
     def _weights(self, weights) -> np.ndarray:
         W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
-        require(W.shape[1] == self.rule.n_weights, "agent.weights",
-                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.rule.n_weights} weights, got {W.shape[1]}")
+        require(W.shape[1] == self.n_weights, "agent.weights",
+                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.n_weights} weights on {self.task.name}, got {W.shape[1]}")
         require(bool(np.all(np.isfinite(W))), "agent.weights", "must be finite numbers")
         return W
 

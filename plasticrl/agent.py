@@ -88,7 +88,8 @@ def new_state(J: int, obs_dim: int, n_out: int, rule: RuleSettings, streams) -> 
 
 
 @lru_cache(maxsize=None)
-def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output: int, update: int):
+def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output: int, update: int, modulated: bool = False,
+                 normalise: bool = False):
     """The agent-step kernel for one combination of the run's switches (compile-time constants, as the fused
     kernel's :class:`~plasticrl.simulate.KernelSpec`; compiled once, cached on disk).
 
@@ -100,6 +101,7 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
     kernel selects ``obs_idx`` and scales them (``(o - center) / half``) as the fused kernel's ``observe``.
     """
     FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = form, argmax, pre_mode, rule_reset, output, update
+    MOD, NORM = bool(modulated), bool(normalise)  # the ABCD forms' reward modulation; W / max|W| after each update
     SYNC = UPDATE != UPDATE_ASYNC
     RECUR = RESET != RESET_SYNAPSE and RESET != RESET_STEP
     EACH = RESET == RESET_SYNAPSE
@@ -126,7 +128,7 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
                     y = 0.0
                 S.y[j] = rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, S.Y[j], rows, cols, un, d, pre, out,
                                      pre_n, net_n, out_n, S.Hpre[j], S.Hpost[j], S.Htheta[j], S.Hr[j], S.Gpre[j], S.Gpost[j],
-                                     S.Gtheta[j], S.X[j], rs, W_rules[job_row[j]], y)
+                                     S.Gtheta[j], S.X[j], rs, W_rules[job_row[j]], y, MOD, NORM)
                 if not ended[j]:
                     for k in range(n_in):
                         u[k] = un[k]
@@ -173,7 +175,8 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
 def kernel_for(rule: RuleSettings):
     """:func:`agent_kernel` for ``rule``'s switches (the names :class:`~plasticrl.simulate.KernelSpec` reads)."""
     return agent_kernel(int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre], RESET_NAMES[rule.state_reset],
-                        OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update])
+                        OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update], rule.modulation == "reward",
+                        rule.normalise == "max_abs")
 
 
 SCALES = ("bounds", "none")
@@ -254,12 +257,14 @@ class PlasticAgent:
                  rule_index: int = 0, trial: int = 0, scale: str = "bounds", **rule_settings):
         self.rule = RuleSettings(**rule_settings)
         w = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
-        require(w.shape == (1, self.rule.n_weights), "weights",
-                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.rule.n_weights} weights, got shape {np.shape(weights)}")
-        require(bool(np.all(np.isfinite(w))), "weights", "must be finite numbers")
-        self.weights = w
         self.n_obs, self.n_actions, self.action_start = check_spaces(observation_space, action_space)
         self.obs_idx, self.obs_center, self.obs_half = obs_scaling(observation_space, observe, "observe", scale, "scale")
+        n_in = self.obs_idx.shape[0] + 1 + self.n_actions
+        n_weights = self.rule.size(n_in * self.n_actions)  # abcd_synapse: 5 per synapse of this policy
+        require(w.shape == (1, n_weights), "weights",
+                f"a rule of form {self.rule.form} (window {self.rule.window}) has {n_weights} weights, got shape {np.shape(weights)}")
+        require(bool(np.all(np.isfinite(w))), "weights", "must be finite numbers")
+        self.weights = w
         require(float(reward_scale) > 0, "reward_scale", f"must be > 0, got {reward_scale!r}")
         self.reward_scale = float(reward_scale)
         self.seed, self.rule_index = int(seed), int(rule_index)

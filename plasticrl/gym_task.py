@@ -87,6 +87,11 @@ class GymTask:
     def obs_dim(self) -> int:
         return int(self.obs_idx.shape[0])
 
+    @property
+    def n_synapses(self) -> int:
+        """The policy's synapses: every action's output reads the observation, the bias and every output."""
+        return (self.obs_dim + 1 + self.n_actions) * self.n_actions
+
     def make_env(self):
         """One env of this task (``gymnasium.make(id, **kwargs)``, ``max_episode_steps=task.max_steps`` if set)."""
         import gymnasium
@@ -209,7 +214,8 @@ class GymSimulator:
         order = synapse_order(task.obs_dim, task.n_actions, rule.order_major, rule.bias_position)
         n_in = task.obs_dim + 1 + task.n_actions
         self.rows, self.cols = order // n_in, order % n_in
-        self.n_synapses = n_in * task.n_actions
+        self.n_synapses = task.n_synapses
+        self.n_weights = rule.size(self.n_synapses)  # the genome's length (abcd_synapse: 5 per synapse)
         self.kernel = "gym"
         self._batch = None
         self.env_s = 0.0  # wall time spent inside the envs' step/reset (the bench's split)
@@ -222,8 +228,8 @@ class GymSimulator:
 
     def _weights(self, weights) -> np.ndarray:
         W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
-        require(W.shape[1] == self.rule.n_weights, "agent.weights",
-                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.rule.n_weights} weights, got {W.shape[1]}")
+        require(W.shape[1] == self.n_weights, "agent.weights",
+                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.n_weights} weights on {self.task.name}, got {W.shape[1]}")
         require(bool(np.all(np.isfinite(W))), "agent.weights", "must be finite numbers")
         return W
 

@@ -62,10 +62,23 @@ def test_gym_path_is_the_fused_kernel_on_our_envs(name, max_steps, episodes):
 @pytest.mark.parametrize("name", ["mountain_car", "acrobot", "ns_mountain_car"])
 def test_gym_path_is_the_fused_kernel_under_every_reading(name, reading):
     fused, gym = pair(name, max_steps=150 if name == "acrobot" else None, reading=reading)
-    W = np.random.default_rng(5).normal(0, 1, (3, fused.rule.n_weights))
+    W = np.random.default_rng(5).normal(0, 1, (3, fused.n_weights))
     rows = np.arange(3)
     args = (W, rows, rows, rows, 4, 2)
     assert_same_jobs(fused.run_jobs(*args), gym.run_jobs(*args))
+
+
+@pytest.mark.parametrize("rule", ["abcd", "abcd_mod", "abcd_synapse"])
+def test_gym_path_is_the_fused_kernel_under_the_abcd_rules(rule):
+    """The field's ABCD rules (reward modulation, per-synapse coefficients, W / max|W|) through the agent-step kernel."""
+    fused, gym = pair("mountain_car", reading=(f"rule={rule}", "policy.output=winner"))
+    assert gym.n_weights == fused.n_weights == (5 * fused.n_synapses if rule == "abcd_synapse" else 5)
+    W = np.random.default_rng(8).normal(0, 0.5, (3, fused.n_weights))
+    rows = np.arange(3)
+    args = (W, rows, rows, rows, 3, 6)
+    a, b = fused.run_jobs(*args), gym.run_jobs(*args)
+    assert_same_jobs(a, b)
+    assert not np.allclose(a.final, 1.0), "the rule should change the weights"
 
 
 def test_plastic_agent_in_a_plain_loop_is_the_fused_kernel():

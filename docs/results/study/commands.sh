@@ -46,3 +46,6 @@ $PL +experiment=study seed=4 task=acrobot +reading=input_major,output_major,bias
 #    evolution.target at cart pole's cap; two queues of one thread each, niced, one cell after another
 $PL +experiment=study task=cart_pole +reading=onehot3 seed=0 threads=1
 $PL +experiment=study task=cart_pole +reading=default seed=0 threads=1   # the uniform default; in cells.csv as input_major, the study's name for it (same config, same run id)
+# 8. session 7 (issue 20): the same queue, resumed from the checkpoints of session 6 (/work/runs/queue.sh: each cell
+#    in turn, nice 19, one thread); then cells.csv updated in place from outputs/study (new cells appended)
+$PL +experiment=study task=cart_pole +reading=onehot3 seed=1 threads=1

@@ -103,6 +103,10 @@ def precheck(argv: list[str]) -> None:
     launched. So every bad setting fails here, on one line, and nothing is written.
     """
     overrides, config_dir, multirun, info = split_argv(argv)
+    if config_dir:
+        from .envs.family import add_search_dir
+
+        add_search_dir(config_dir)  # task family modules beside the user's configs (plasticrl.envs.family)
     for o in overrides:
         key, _, value = o.partition("=")
         key = key.lstrip("+~")
@@ -260,6 +264,11 @@ def _app(cfg: DictConfig) -> None:
     from .api import run_config
 
     hc = HydraConfig.get()
+    from .envs.family import add_search_dir
+
+    for entry in hc.searchpath:  # --config-dir: also where a launcher's fresh process finds the task families
+        if str(entry).startswith("file://"):
+            add_search_dir(str(entry)[len("file://"):])
     out = Path(hc.runtime.output_dir)
     multirun = hc.mode == RunMode.MULTIRUN
     RUNNING.update(last=out, root=Path(hc.sweep.dir) if multirun else None)

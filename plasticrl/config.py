@@ -39,13 +39,17 @@ if not OmegaConf.has_resolver("dirname"):
 def compose(overrides=(), config_dir: str | None = None) -> DictConfig:
     """The composed config for Hydra-style ``overrides`` (``["task=acrobot", "seed=3"]``).
 
-    ``config_dir``: an extra folder of config groups searched before the package's own.
+    ``config_dir``: an extra folder of config groups searched before the package's own; task family
+    modules (``task.family: my_family``) are found there or in the folder holding it.
     """
     from hydra import compose as hydra_compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
     overrides = list(overrides)
     if config_dir is not None:
+        from .envs.family import add_search_dir
+
+        add_search_dir(config_dir)  # a task family module beside the user's configs (plasticrl.envs.family)
         overrides.append(f"hydra.searchpath=[file://{Path(config_dir).resolve()}]")
     running = GlobalHydra.instance()
     outer = running.hydra if running.is_initialized() else None  # called from inside a Hydra app (a job)

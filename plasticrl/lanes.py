@@ -46,7 +46,8 @@ import numpy as np
 from numba import njit, prange
 
 from .errors import ConfigError
-from .envs.core import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, env_reset, env_step, observe
+from .envs.core import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, env_observe, env_reset, env_step
+from .envs.family import FamilyHandle
 from .policy import ARGMAX_NET, best_first, nth_best, output_activation, policy_forward, tie_pick
 from .rng import stream_seed
 from .rule import RESET_EPISODE, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, presynaptic, rule_update
@@ -64,7 +65,7 @@ _NJ = dict(error_model="numpy")
 
 
 @njit(**_NJ)
-def _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, reset_policy):
+def _episode_start(FORM, RESET, l, F, I, U, st, task, reset_policy):
     """Lane ``l`` starts its episode ``ep[l]``: the scalar trial's episode prologue, for one lane.
     ``F``, ``I``: the lane machine's float and int arrays (:func:`_lane_worker`)."""
     W, WR, S, P, OPREV, X, H, Y = F
@@ -93,7 +94,7 @@ def _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, reset_policy):
             for s in range(h.shape[0]):
                 h[s, l] = 0.0
     d = task.obs_idx.shape[0]
-    observe(st, task.obs_idx, task.obs_center, task.obs_half, U[:, l])
+    env_observe(task.family, st, task.obs_idx, task.obs_center, task.obs_half, U[:, l])
     U[d, l] = 1.0
     for j in range(n_out):
         U[d + 1 + j, l] = OPREV[j, l]
@@ -102,7 +103,7 @@ def _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, reset_policy):
 
 
 @njit(**_NJ)
-def _take_job(FORM, RESET, SYNC, l, counter, F, I, U, st, rng, task, rule, W_rules, job_row, job_rule, job_trial, seed):
+def _take_job(FORM, RESET, l, counter, F, I, U, st, rng, task, rule, W_rules, job_row, job_rule, job_trial, seed):
     """Lane ``l`` takes the next job of the shared list, or is masked when none is left; True if it took one."""
     W, WR, S, P, OPREV, X, H, Y = F
     job, ep, lvl, t, t_trial, n_tie = I
@@ -127,7 +128,7 @@ def _take_job(FORM, RESET, SYNC, l, counter, F, I, U, st, rng, task, rule, W_rul
     ep[l] = 0
     t_trial[l] = 0
     n_tie[l] = 0
-    _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, rule.reset_policy_state)
+    _episode_start(FORM, RESET, l, F, I, U, st, task, rule.reset_policy_state)
     return True
 
 
@@ -191,13 +192,13 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
 
     n_active = 0
     for l in range(L):
-        if _take_job(FORM, RESET, SYNC, l, counter, F, I, U, st, rng, task, rule, W_rules, job_row, job_rule, job_trial,
+        if _take_job(FORM, RESET, l, counter, F, I, U, st, rng, task, rule, W_rules, job_row, job_rule, job_trial,
                      seed):
             n_active += 1
         else:  # a spare lane (fewer jobs than lanes) steps harmlessly from a fresh start, writing nothing
             for s in range(n_out * n_in):
                 W[s, l] = rule.init_weight
-            _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, True)
+            _episode_start(FORM, RESET, l, F, I, U, st, task, True)
 
     while n_active > 0:
         # the policy on [obs_t, 1, o_{t-1}], the argmax and its ties
@@ -227,7 +228,7 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
         for l in range(L):
             t[l] += 1
             t_trial[l] += 1
-        observe(S, task.obs_idx, task.obs_center, task.obs_half, UN, z)
+        env_observe(family, S, task.obs_idx, task.obs_center, task.obs_half, UN, z, mc)
         vstore(UN, d, vsplat(1.0, z))
         for j in range(n_out):
             vstore(UN, d + 1 + j, vload(OUT, j, z))
@@ -246,7 +247,7 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
                 continue
             jj = job[l]
             if jj < 0:  # a masked lane: keep it stepping harmlessly
-                _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, True)
+                _episode_start(FORM, RESET, l, F, I, U, st, task, True)
                 continue
             for j in range(n_out):
                 OPREV[j, l] = OUT[j, l]
@@ -255,15 +256,15 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
             steps[jj, e] = t[l]
             ep[l] = e + 1
             if e + 1 < n_episodes:
-                _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, rule.reset_policy_state)
+                _episode_start(FORM, RESET, l, F, I, U, st, task, rule.reset_policy_state)
                 continue
             for s in range(n_out * n_in):
                 final[jj, s] = W[s, l]
             n_logs[jj] = n_tie[l] if n_tie[l] <= logs.shape[1] else -1
-            if not _take_job(FORM, RESET, SYNC, l, counter, F, I, U, st, rng, task, rule, W_rules, job_row, job_rule,
+            if not _take_job(FORM, RESET, l, counter, F, I, U, st, rng, task, rule, W_rules, job_row, job_rule,
                              job_trial, seed):
                 n_active -= 1
-                _episode_start(FORM, RESET, SYNC, l, F, I, U, st, task, True)
+                _episode_start(FORM, RESET, l, F, I, U, st, task, True)
 
 
 @lru_cache(maxsize=None)
@@ -312,11 +313,12 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     for ``inspect_asm``) is compiled once per ``(lanes, fast, register)``, cached on disk, and shared by
     all specs, whose switches it takes as a runtime tuple; ``kernel`` itself is a thin Python function.
     """
-    vals = tuple(int(v) for v in spec)
-    FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = vals
+    FAMILY = spec.family
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:])
+    vals = (FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE)
     if FORM not in (1, 2, 3):
         raise ValueError(f"the lanes kernel runs rule forms 1, 2 and 3, got form {FORM}")
-    if FAMILY not in (MOUNTAIN_CAR, ACROBOT, CART_POLE):
+    if not isinstance(FAMILY, FamilyHandle) and FAMILY not in (MOUNTAIN_CAR, ACROBOT, CART_POLE):
         raise ConfigError("task.family", f"unknown task family {FAMILY}")
     L = int(lanes)
     if L < 1:

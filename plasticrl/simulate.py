@@ -25,7 +25,7 @@ from numba import njit, prange
 
 from .branches import distinct_branches, memo_plan
 from .envs import Task
-from .envs.core import MAX_STATE, env_reset, env_step, observe
+from .envs.core import MAX_STATE, env_observe, env_reset, env_step
 from .errors import require
 from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_best, output_activation, policy_forward, synapse_order,
                      tie_pick)
@@ -65,7 +65,7 @@ class RuleParams(NamedTuple):
 class KernelSpec(NamedTuple):
     """The switches fixed for a run; each combination is its own compiled kernel."""
 
-    family: int
+    family: object  # an int (a built-in family) or a FamilyHandle (plasticrl.envs.family)
     form: int
     argmax: int
     pre_mode: int
@@ -75,7 +75,7 @@ class KernelSpec(NamedTuple):
 
     @classmethod
     def of(cls, task: Task, rule: RuleSettings) -> "KernelSpec":
-        return cls(int(task.family_id), int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
+        return cls(task.params.family, int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
                    RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update])
 
 
@@ -154,7 +154,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             Hpost[:] = 0.0
             Htheta[:] = 0.0
             Hr[:] = 0.0
-        observe(state, obs_idx, obs_center, obs_half, u)
+        env_observe(FAMILY, state, obs_idx, obs_center, obs_half, u)
         u[d] = 1.0
         for j in range(n_out):
             u[d + 1 + j] = o_prev[j]
@@ -175,7 +175,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             t += 1
             t_trial += 1
             rs = r / reward_scale
-            observe(state, obs_idx, obs_center, obs_half, un)
+            env_observe(FAMILY, state, obs_idx, obs_center, obs_half, un)
             un[d] = 1.0
             for j in range(n_out):
                 un[d + 1 + j] = out[j]
@@ -208,7 +208,8 @@ def population_kernel(spec: KernelSpec):
     ``steps[j, e]``, ``final[j]``, the tie log ``logs[j]`` and ``n_logs[j]``. A run split into chunks of
     jobs (threads, Ray tasks) gives the same numbers as one call.
     """
-    FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec)
+    FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:])
 
     @njit(parallel=True, cache=True, error_model="numpy")
     def run_jobs(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,

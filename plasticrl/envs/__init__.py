@@ -1,9 +1,10 @@
 """The paper's tasks as plain arrays for the kernels.
 
-A task is a *family* of jitted dynamics (``mountain_car``, ``acrobot``, ``cart_pole``) plus data:
-the physics constants (``params``, one row per difficulty level), the level schedule, which state
-variables the agent observes and how they are scaled. :func:`build_task` turns a task config
-(``conf/task/*.yaml``) into a :class:`Task`, validating every key on the way.
+A task is a *family* of jitted dynamics (``mountain_car``, ``acrobot``, ``cart_pole``, or a module from
+outside the package: :mod:`plasticrl.envs.family`) plus data: the physics constants (``params``, one row
+per difficulty level), the level schedule, which variables the agent observes and how they are scaled.
+:func:`build_task` turns a task config (``conf/task/*.yaml``) into a :class:`Task`, validating every key
+on the way.
 """
 
 from dataclasses import dataclass
@@ -12,13 +13,9 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import ConfigError, as_number, require
-from . import acrobot, cart_pole, core, mountain_car
+from . import core
+from .family import BUILTIN as FAMILIES, FamilyHandle, load_family, obs_names
 
-FAMILIES = {
-    "mountain_car": (core.MOUNTAIN_CAR, mountain_car),
-    "acrobot": (core.ACROBOT, acrobot),
-    "cart_pole": (core.CART_POLE, cart_pole),
-}
 OBSERVABILITIES = ("partial", "full")
 
 
@@ -27,8 +24,8 @@ class Task:
     """Everything a kernel needs to run one task, as arrays and scalars."""
 
     name: str
-    family: str
-    family_id: int
+    family: str  # task.family: a built-in name or a module path
+    family_id: Any  # the kernels' family: an int (built-in) or a FamilyHandle
     n_actions: int
     state_names: tuple
     obs_idx: np.ndarray  # int64 indices of observed state variables
@@ -39,6 +36,7 @@ class Task:
     block: int  # episodes per level before the schedule moves on
     max_steps: int
     reward_scale: float
+    obs_names: tuple = ()  # the observable variables (obs_idx indexes these): the state's, or the family's OBS_NAMES
 
     @property
     def obs_dim(self) -> int:
@@ -47,7 +45,8 @@ class Task:
     @property
     def params(self) -> core.TaskParams:
         """The kernels' view of this task (one flat, read-only tuple of arrays and scalars)."""
-        return core.TaskParams(int(self.family_id), self.levels, int(self.block), int(self.max_steps), self.obs_idx,
+        fam = self.family_id if isinstance(self.family_id, FamilyHandle) else int(self.family_id)
+        return core.TaskParams(fam, self.levels, int(self.block), int(self.max_steps), self.obs_idx,
                                self.obs_center, self.obs_half, int(self.n_actions), float(self.reward_scale))
 
     def level_of_episode(self, n_episodes: int) -> np.ndarray:
@@ -80,9 +79,8 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
     """Build a :class:`Task` from a task config mapping (``cfg.task``)."""
     require(observability in OBSERVABILITIES, "observability", f"must be one of {list(OBSERVABILITIES)}, got {observability!r}")
     name = str(_get(cfg, "name", "task"))
-    family = str(_get(cfg, "family", "task"))
-    require(family in FAMILIES, "task.family", f"must be one of {sorted(FAMILIES)}, got {family!r}")
-    family_id, module = FAMILIES[family]
+    family = _get(cfg, "family", "task")
+    family_id, module = load_family(family)
 
     require(isinstance(cfg, Mapping), "task", f"must be a task config (a mapping of keys), got {cfg!r}")
     physics = dict(_section(cfg, "physics", "task"))
@@ -99,7 +97,7 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
     reward_scale = as_number(cfg.get("reward_scale", 1.0), "task.reward_scale", low=0, above=True)
 
     obs = _section(cfg, "observation", "task")
-    names = module.STATE_NAMES
+    names = obs_names(module)
     center = np.asarray([as_number(v, "task.observation.center") for v in _list(obs, "center", "task.observation")], dtype=np.float64)
     half = np.asarray([as_number(v, "task.observation.half_range") for v in _list(obs, "half_range", "task.observation")], dtype=np.float64)
     require(center.shape == (len(names),), "task.observation.center", f"must have {len(names)} values ({list(names)})")
@@ -131,7 +129,7 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
         family=family,
         family_id=family_id,
         n_actions=n_actions,
-        state_names=tuple(names),
+        state_names=tuple(module.STATE_NAMES),
         obs_idx=obs_idx,
         obs_center=center,
         obs_half=half,
@@ -140,6 +138,7 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
         block=block,
         max_steps=max_steps,
         reward_scale=reward_scale,
+        obs_names=tuple(names),
     )
 
 

@@ -1,35 +1,42 @@
-"""Dispatch from a task family id to its jitted ``reset`` / ``step``, the shared ``observe``, and the
-task's face towards every kernel (:class:`TaskParams`)."""
+"""Dispatch from a task family to its jitted ``reset`` / ``step`` / observation, and the task's face
+towards every kernel (:class:`TaskParams`).
 
-from typing import NamedTuple
+``family`` is an int for a built-in family (one branch per family here, folded away where the kernel
+knows it at compile time) or a :class:`~plasticrl.envs.family.FamilyHandle` for a family from outside
+the package, which numba resolves at compile time to that module's own functions (each kernel is then
+specialised for it). The same three functions serve Python callers (the gymnasium wrapper, tests).
+"""
+
+from typing import Any, NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from ..simd.generic import ld, st
 from . import acrobot, cart_pole, mountain_car
+from .family import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, FamilyHandle, FamilyType
 
-MOUNTAIN_CAR, ACROBOT, CART_POLE = 0, 1, 2
-MAX_STATE = 4
+__all__ = ["ACROBOT", "CART_POLE", "MAX_STATE", "MOUNTAIN_CAR", "TaskParams", "env_observe", "env_reset", "env_step",
+           "observe"]
 
 
 class TaskParams(NamedTuple):
     """What a trial kernel reads of a task, built once by :attr:`plasticrl.envs.Task.params`."""
 
-    family: int  # MOUNTAIN_CAR | ACROBOT | CART_POLE
+    family: Any  # int (MOUNTAIN_CAR | ACROBOT | CART_POLE) or a FamilyHandle
     levels: np.ndarray  # float64 [L, n_params]: physics per difficulty level
     block: int  # episodes per level before the schedule moves on
     max_steps: int  # the step cap of an episode
-    obs_idx: np.ndarray  # int64: observed state variables
-    obs_center: np.ndarray  # float64 per state variable
-    obs_half: np.ndarray  # float64 per state variable
+    obs_idx: np.ndarray  # int64: observed variables
+    obs_center: np.ndarray  # float64 per observable variable
+    obs_half: np.ndarray  # float64 per observable variable
     n_actions: int
     reward_scale: float  # the rule sees r / reward_scale
 
 
 @njit(cache=True, error_model="numpy")
-def env_reset(family, state, params):
-    """The family's start state into ``state`` (a float row: lanes start their episodes one by one)."""
+def _builtin_reset(family, state, params):
     if family == MOUNTAIN_CAR:
         mountain_car.reset(state, params)
     elif family == ACROBOT:
@@ -41,9 +48,7 @@ def env_reset(family, state, params):
 
 
 @njit(cache=True, error_model="numpy")
-def env_step(family, state, action, params, z=0.0, mc=0):
-    """One decision of the family's dynamics: ``(reward, terminal)``; generic over a float state row or
-    lane vectors (:mod:`plasticrl.simd.generic`)."""
+def _builtin_step(family, state, action, params, z=0.0, mc=0):
     if family == MOUNTAIN_CAR:
         return mountain_car.step(state, action, params, z, mc)
     if family == ACROBOT:
@@ -59,3 +64,60 @@ def observe(state, obs_idx, center, half, out, z=0.0):
     for k in range(obs_idx.shape[0]):
         i = obs_idx[k]
         st(out, k, (ld(state, i, z) - center[i]) / half[i])
+
+
+def env_reset(family, state, params):
+    """The family's start state into ``state`` (a float row: lanes start their episodes one by one)."""
+    if isinstance(family, FamilyHandle):
+        return family.module.reset(state, params)
+    return _builtin_reset(family, state, params)
+
+
+def env_step(family, state, action, params, z=0.0, mc=0):
+    """One decision of the family's dynamics: ``(reward, terminal)``; generic over a float state row or
+    lane vectors (:mod:`plasticrl.simd.generic`)."""
+    if isinstance(family, FamilyHandle):
+        return family.module.step(state, action, params, z, mc)
+    return _builtin_step(family, state, action, params, z, mc)
+
+
+def env_observe(family, state, obs_idx, center, half, out, z=0.0, mc=0):
+    """The observation ``(v - center) / half`` of the observed variables into ``out[:len(obs_idx)]``: the
+    state variables themselves, or a family's ``observable(state, i, z, mc)``."""
+    fn = getattr(family.module, "observable", None) if isinstance(family, FamilyHandle) else None
+    if fn is None:
+        return observe(state, obs_idx, center, half, out, z)
+    for k in range(obs_idx.shape[0]):
+        i = obs_idx[k]
+        out[k] = (fn(state, i, z, mc) - center[i]) / half[i]
+
+
+@overload(env_reset)
+def _env_reset(family, state, params):
+    if isinstance(family, FamilyType):
+        reset = family.module.reset
+        return lambda family, state, params: reset(state, params)
+    if isinstance(family, types.Integer):
+        return lambda family, state, params: _builtin_reset(family, state, params)
+
+
+@overload(env_step)
+def _env_step(family, state, action, params, z=0.0, mc=0):
+    if isinstance(family, FamilyType):
+        step = family.module.step
+        return lambda family, state, action, params, z=0.0, mc=0: step(state, action, params, z, mc)
+    if isinstance(family, types.Integer):
+        return lambda family, state, action, params, z=0.0, mc=0: _builtin_step(family, state, action, params, z, mc)
+
+
+@overload(env_observe)
+def _env_observe(family, state, obs_idx, center, half, out, z=0.0, mc=0):
+    fn = getattr(family.module, "observable", None) if isinstance(family, FamilyType) else None
+    if fn is not None:
+        def impl(family, state, obs_idx, center, half, out, z=0.0, mc=0):
+            for k in range(obs_idx.shape[0]):
+                i = obs_idx[k]
+                st(out, k, (fn(state, i, z, mc) - center[i]) / half[i])
+        return impl
+    if isinstance(family, (FamilyType, types.Integer)):
+        return lambda family, state, obs_idx, center, half, out, z=0.0, mc=0: observe(state, obs_idx, center, half, out, z)

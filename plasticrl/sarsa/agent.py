@@ -63,7 +63,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..envs import Task
-from ..envs.core import MAX_STATE, env_reset, env_step, observe
+from ..envs.core import MAX_STATE, env_observe, env_reset, env_step
 from ..errors import ConfigError, require
 from ..policy import argmax_tiebreak
 from ..rng import next_u64, randint, stream_seed
@@ -288,7 +288,7 @@ def run_trial(task, agent, n_episodes, seed, returns, steps):
     for ep in range(n_episodes):
         params = levels[(ep // block) % n_levels]
         env_reset(family, state, params)
-        observe(state, obs_idx, obs_center, obs_half, obs)
+        env_observe(family, state, obs_idx, obs_center, obs_half, obs)
         traces_clear(tr_f, pos, tr_n)
         for i in range(d):
             prev[i] = obs[i]
@@ -307,7 +307,7 @@ def run_trial(task, agent, n_episodes, seed, returns, steps):
             t += 1
             for i in range(d):
                 prev[i] = obs[i]
-            observe(state, obs_idx, obs_center, obs_half, obs)
+            env_observe(family, state, obs_idx, obs_center, obs_half, obs)
             if not done:
                 nf = load_floats(obs, prev, float(a), window, window_action, n_intervals, n_actions, fl)
                 if not _tiles(exact, fl, nf, n_actions, n_tilings, memory, rndseq, keys, used, key, Fn):

@@ -1,7 +1,7 @@
 """The paper's tasks as gymnasium environments, stepping through the very kernels the trial loop runs.
 
 :class:`PlasticEnv` wraps a :class:`plasticrl.envs.Task`: ``reset`` / ``step`` call the jitted
-``env_reset`` / ``env_step`` / ``observe`` of :mod:`plasticrl.envs.core` (no second copy of the physics),
+``env_reset`` / ``env_step`` / ``env_observe`` of :mod:`plasticrl.envs.core` (no second copy of the physics),
 so an agent written against gymnasium sees exactly what :mod:`plasticrl.simulate` sees: the fixed start
 state, the scaled observation ``(s - center) / half_range`` of the observed variables, the raw reward
 (not divided by ``reward_scale``), the task's step cap as ``truncated``, and the non-stationary
@@ -85,8 +85,23 @@ def observation_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
 
     The same float operations as ``observe`` (``(s - center) / half`` with ``half > 0``) are monotone
     under IEEE rounding, so every observation lies within these bounds exactly, not just up to an ulp.
+    A family from outside the package gives the bounds of its observables with ``bounds(col)``
+    (:mod:`plasticrl.envs.family`); without it they are unbounded.
     """
-    low, high = state_bounds(task)
+    from .envs.family import FamilyHandle
+
+    if isinstance(task.family_id, FamilyHandle):
+        module = task.family_id.module
+        n = len(task.obs_names)
+        if hasattr(module, "bounds"):
+            col = {k: task.levels[:, i] for i, k in enumerate(module.PARAM_NAMES)}
+            low, high = (np.asarray(b, dtype=np.float64) for b in module.bounds(col))
+            if low.shape != (n,) or high.shape != (n,):
+                raise ConfigError("task.family", f"{task.family}.bounds must give {n} lows and {n} highs ({list(task.obs_names)})")
+        else:
+            low, high = np.full(n, -np.inf), np.full(n, np.inf)
+    else:
+        low, high = state_bounds(task)
     i = task.obs_idx
     c, h = task.obs_center[i], task.obs_half[i]
     return (low[i] - c) / h, (high[i] - c) / h
@@ -142,7 +157,7 @@ class PlasticEnv(_EnvBase):
     def _observe(self) -> np.ndarray:
         t = self.task
         out = np.empty(t.obs_dim)  # fresh every step: the caller may keep the last one
-        self._core.observe(self._state, t.obs_idx, t.obs_center, t.obs_half, out)
+        self._core.env_observe(t.family_id, self._state, t.obs_idx, t.obs_center, t.obs_half, out)
         return out
 
     def _info(self) -> dict[str, Any]:

@@ -46,7 +46,7 @@ study: install
 # with DIR=<run or sweep folder>, also that folder's report.md, tables and figures from its parquet files.
 DIR ?=
 report: install
-	$(PY) -m plasticrl.report.docs
+	$(PY) -m plasticrl.report docs
 	@if [ -n "$(DIR)" ]; then $(PY) -m plasticrl.report $(DIR); fi
 
 clean:  # the environment and the compiled kernels; results in outputs/ are kept

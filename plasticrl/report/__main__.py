@@ -1,24 +1,104 @@
-"""``python -m plasticrl.report DIR [OUT]``: redraw report.md, tables and figures from parquet files (no simulation)."""
+"""The report's one command line, ``python -m plasticrl.report``: nothing is simulated.
+
+::
+
+    python -m plasticrl.report DIR [OUT]                 redraw report.md, tables and figures from a run or sweep folder
+    python -m plasticrl.report docs [--root R] [--check] redraw the docs' generated tables from docs/results/ (make report)
+    python -m plasticrl.report study ROOT... [--out O] [--commands]
+                                                         the study's study.md, cells.csv, readings.csv
+    python -m plasticrl.report general DIR... --out O [--no-figures]
+                                                         one transfer / general / leave-one-out report over several runs
+
+``redraw`` may be named too (``python -m plasticrl.report redraw DIR``). A bad folder is a one-line error
+(exit 2).
+"""
 
 import argparse
 import sys
+from pathlib import Path
 
 from ..errors import ConfigError
 
+COMMANDS = ("redraw", "docs", "study", "general")
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m plasticrl.report", description=__doc__)
-    ap.add_argument("root", help="a run or sweep folder (searched recursively for online/evolution/table1/generalisation parquet files)")
-    ap.add_argument("out", nargs="?", help="where to write report.md and the figures (default: root)")
-    args = ap.parse_args(argv)
+
+def _redraw(args, argv) -> int:
     from .callback import redraw_dir
 
+    print(redraw_dir(args.root, args.out, meta={"command": "python -m plasticrl.report " + " ".join(argv)}))
+    return 0
+
+
+def _docs(args, argv) -> int:
+    from .docs import redraw
+
+    changed = redraw(Path(args.root), args.check)
+    for c in changed:
+        print(("differs: " if args.check else "redrawn: ") + c)
+    if not changed:
+        print("every generated table matches its committed summary")
+    return 1 if (args.check and changed) else 0
+
+
+def _study(args, argv) -> int:
+    from .study import cell_command, write_study
+
+    if args.commands:
+        for root in args.roots:
+            for online in sorted(Path(root).glob("*/*/s*/online.parquet")):
+                d = online.parent
+                print(f"{cell_command(d, d.parent.parent.name, d.parent.name, int(d.name[1:]))} "
+                      f"evaluation.progress=false hydra.run.dir={d}")
+        return 0
+    print(write_study(args.roots, Path(args.out) if args.out else None))
+    return 0
+
+
+def _general(args, argv) -> int:
+    from .general import write_study_report
+
+    print(write_study_report(args.dirs, args.out, figures=not args.no_figures))
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m plasticrl.report", description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog="\n".join(__doc__.splitlines()[2:]))
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("redraw", help="report.md, tables and figures from parquet files")
+    p.add_argument("root", help="a run or sweep folder (searched recursively for online/evolution/table1/generalisation parquet files)")
+    p.add_argument("out", nargs="?", help="where to write report.md and the figures (default: root)")
+    p.set_defaults(run=_redraw)
+    p = sub.add_parser("docs", help="the docs' generated tables from the committed summaries")
+    p.add_argument("--root", default=".", help="the checkout (holding docs/ and README.md)")
+    p.add_argument("--check", action="store_true", help="only report blocks that differ from their summaries (exit 1)")
+    p.set_defaults(run=_docs)
+    p = sub.add_parser("study", help="the study's tables from its run folders")
+    p.add_argument("roots", nargs="+", help="study folders (<task>/<reading>/s<seed>/ cells), e.g. outputs/study")
+    p.add_argument("--out", help="where to write study.md, cells.csv, readings.csv (default: the first folder)")
+    p.add_argument("--commands", action="store_true",
+                   help="print each finished cell's command with its folder instead (rerunning them re-tests a cell "
+                        "whose run id is stale and skips the others)")
+    p.set_defaults(run=_study)
+    p = sub.add_parser("general", help="one report over transfer, general and leave-one-out runs")
+    p.add_argument("dirs", nargs="+", help="run folders (searched for transfer.parquet and general.parquet)")
+    p.add_argument("--out", required=True, help="folder for report.md, the heatmap and the CSV summaries")
+    p.add_argument("--no-figures", action="store_true", help="leave the heatmap out")
+    p.set_defaults(run=_general)
+    return ap
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    given = argv
+    if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
+        argv = ["redraw", *argv]  # python -m plasticrl.report DIR [OUT]
+    args = parser().parse_args(argv)
     try:
-        print(redraw_dir(args.root, args.out, meta={"command": "python -m plasticrl.report " + " ".join(argv or sys.argv[1:])}))
+        return args.run(args, given)
     except ConfigError as err:
         print(f"plasticrl: error: {err}", file=sys.stderr)
         return 2
-    return 0
 
 
 if __name__ == "__main__":

@@ -7,21 +7,20 @@ A generated table sits in a Markdown file between two markers::
     <!-- /generated -->
 
 and :data:`GENERATORS` maps its name to a function of the results folder that returns the Markdown.
-``python -m plasticrl.report.docs`` rewrites every block of ``docs/*.md`` and ``README.md`` in place;
+``python -m plasticrl.report docs`` rewrites every block of ``docs/*.md`` and ``README.md`` in place;
 ``--check`` only reports the blocks that differ (exit 1), which the test suite runs, so a number quoted
 in a generated table is always the one its committed summary gives. Nothing is simulated.
 """
 
 from __future__ import annotations
 
-import argparse
 import re
-import sys
 from pathlib import Path
 
 import pandas as pd
 
 from .. import paper
+from ..io import write_text
 from . import study
 from .study import choice_markdown, readings_markdown, readings_table
 from .tables import format_number, format_spread, to_markdown
@@ -173,22 +172,5 @@ def redraw(root: Path = Path("."), check: bool = False) -> list[str]:
 
         new = BLOCK.sub(fill, text)
         if new != text and not check:
-            path.write_text(new, encoding="utf-8")
+            write_text(path, new)  # atomically
     return changed
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m plasticrl.report.docs", description=__doc__.splitlines()[0])
-    ap.add_argument("--root", default=".", help="the checkout (holding docs/ and README.md)")
-    ap.add_argument("--check", action="store_true", help="only report blocks that differ from their summaries (exit 1)")
-    args = ap.parse_args(argv)
-    changed = redraw(Path(args.root), args.check)
-    for c in changed:
-        print(("differs: " if args.check else "redrawn: ") + c)
-    if not changed:
-        print("every generated table matches its committed summary")
-    return 1 if (args.check and changed) else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

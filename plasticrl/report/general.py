@@ -11,13 +11,11 @@ known level).
 * :func:`write_general_report`: the general rule on each task beside the task-specific rule (a transfer
   table, ``general.compare``) and Table 2; the held-out task beside its Gen 0 level; the heatmap;
 * :func:`write_study_report`: one report over several run folders (the transfer run, the general run
-  and the leave-one-out runs) plus CSV summaries; ``python -m plasticrl.report.general DIR... --out OUT``.
+  and the leave-one-out runs) plus CSV summaries; ``python -m plasticrl.report general DIR... --out OUT``.
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime as _dt
 import json
 import math
 from collections.abc import Iterable, Mapping
@@ -28,6 +26,7 @@ import pandas as pd
 
 from .. import paper
 from ..normalise import NORMALISED_TASKS
+from .common import header, write_markdown
 from .figures import new_figure, save_figure
 from .tables import format_number, ordered, to_markdown
 
@@ -93,17 +92,8 @@ def heatmap(df: pd.DataFrame, path, title: str = "Transfer matrix (normalised; 0
     return save_figure(fig, path)
 
 
-def _budget(meta: Mapping) -> list[str]:
-    lines = []
-    for k, v in meta.items():
-        lines.append(f"- `{k}`: {json.dumps(v, default=str) if isinstance(v, (dict, list)) else v}")
-    return lines or ["- (no run metadata given)"]
-
-
 def _header(title: str, meta: Mapping) -> list[str]:
-    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
-    return [f"# {title}", "", f"Generated {now}.", "", "## Budget and run time", "", *_budget(meta), "",
-            "## Normalisation", "", DEFINITION, ""]
+    return header(title, meta) + ["## Normalisation", "", DEFINITION, ""]
 
 
 def write_transfer_report(out_dir, df: pd.DataFrame, meta: Mapping | None = None) -> Path:
@@ -122,9 +112,7 @@ def write_transfer_report(out_dir, df: pd.DataFrame, meta: Mapping | None = None
     if not diag.empty and not off.empty:
         lines += [f"Mean normalised value on the rule's own task: {diag['normalised'].mean():.3f}; on the other tasks: "
                   f"{off['normalised'].mean():.3f} (Section 5 expects task-specific rules to transfer badly).", ""]
-    path = out / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
-    return path
+    return write_markdown(out / "report.md", lines)
 
 
 def comparison(general: pd.DataFrame, compare: pd.DataFrame | None = None, within: float = WITHIN) -> pd.DataFrame:
@@ -222,9 +210,7 @@ def write_general_report(out_dir, df: pd.DataFrame, meta: Mapping | None = None,
                                                ignore_index=True)
     heatmap(mat, out / "general.png", title="Normalised results (0 = Gen 0 level, 1 = best known)")
     lines += ["## Matrix", "", matrix_markdown(mat), "", "![Normalised results](general.png)", ""]
-    path = out / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
-    return path
+    return write_markdown(out / "report.md", lines)
 
 
 # --------------------------------------------------------------------------- several runs
@@ -298,19 +284,4 @@ def write_study_report(run_dirs: Iterable, out_dir, meta: Mapping | None = None,
         lines += ["## Leave-one-out", "", "Each row: a rule evolved on the other three tasks, tested on the held-out one.", "",
                   to_markdown(show, compact=True, formats={"normalised": lambda v: f"{v:.3f}", "mean normalised on the trained tasks": lambda v: f"{v:.3f}"}),
                   f"Above its Gen 0 level on {int(loo['above_gen0'].sum())} of {len(loo)} held-out tasks.", ""]
-    path = out / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
-    return path
-
-
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m plasticrl.report.general", description=write_study_report.__doc__)
-    ap.add_argument("dirs", nargs="+", help="run folders (searched for transfer.parquet and general.parquet)")
-    ap.add_argument("--out", required=True, help="folder for report.md, the heatmap and the CSV summaries")
-    ap.add_argument("--no-figures", action="store_true", help="leave the heatmap out")
-    args = ap.parse_args(argv)
-    print(write_study_report(args.dirs, args.out, figures=not args.no_figures))
-
-
-if __name__ == "__main__":
-    main()
+    return write_markdown(out / "report.md", lines)

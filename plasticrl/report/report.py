@@ -18,7 +18,6 @@ Files written into ``out_dir``:
 
 from __future__ import annotations
 
-import datetime as _dt
 import glob
 import importlib.metadata
 import importlib.util
@@ -36,6 +35,7 @@ from plasticrl.errors import ConfigError
 
 from .. import paper
 from . import figures
+from .common import duration, gap as relative_gap, header, write_markdown
 from .tables import (
     categorise,
     generation_labels,
@@ -95,26 +95,6 @@ def git_commit(cwd: Path | None = None) -> str | None:
     return commit if res.returncode == 0 and commit else None
 
 
-def _flatten(meta: Mapping, prefix: str = "") -> dict[str, object]:
-    flat: dict[str, object] = {}
-    for key, value in meta.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping):
-            flat.update(_flatten(value, f"{name}."))
-        else:
-            flat[name] = value
-    return flat
-
-
-def _duration(seconds: float) -> str:
-    seconds = float(seconds)
-    if seconds < 120:
-        return f"{seconds:.1f} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.1f} min"
-    return f"{seconds / 3600:.2f} h"
-
-
 # --------------------------------------------------------------------------- sections
 
 
@@ -161,12 +141,6 @@ def _table1_display(t1: pd.DataFrame) -> pd.DataFrame:
     })
 
 
-def _relative_gap(ours: float, theirs: float) -> float:
-    if math.isnan(ours) or math.isnan(theirs):
-        return math.nan
-    return abs(ours - theirs) / abs(theirs) if theirs != 0 else (0.0 if ours == 0 else math.inf)
-
-
 def _p_relation(p: float) -> str:
     text = format_p(p)
     return text.replace("<", "< ") if text.startswith("<") else f"= {text}"
@@ -183,7 +157,7 @@ def task_summaries(long: pd.DataFrame, tests: pd.DataFrame | None = None, tolera
             ours, theirs = float(row["median"]), float(row["paper"])
             runs = int(row["runs"])
             text = f"{row['label']} {format_number(ours, compact=True)}" + (f" (median of {runs} runs)" if runs > 1 else "")
-            gap = _relative_gap(ours, theirs)
+            gap = abs(relative_gap(ours, theirs))
             if math.isnan(gap):
                 unpublished.append(text)
             elif gap <= tolerance:
@@ -244,7 +218,7 @@ def _evolution_time(evolution_df: pd.DataFrame) -> pd.DataFrame:
             "trials": int(per_trial.ngroups),
             "generations": int(g["generation"].max()) + 1,
             "evaluations": int(g["evaluations"].sum()) if "evaluations" in g else np.nan,
-            "wall time (sum)": _duration(g["wall_s"].sum()) if "wall_s" in g else "",
+            "wall time (sum)": duration(g["wall_s"].sum()) if "wall_s" in g else "",
         })
     return pd.DataFrame(rows)
 
@@ -315,16 +289,7 @@ def write_report(
         figures.figure2b(gen_df, _schedule_from(gen_df, gen_schedule), out / "figure2b.png", task=gen_task)
         figure_links.append(("Figure 2B: generalisation (E, E-M, M, M-H, H every 10 episodes)", "figure2b.png"))
 
-    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
-    lines = ["# Toward Nonlinear Local RL Rules through Neuroevolution: reproduction report", "",
-             f"Generated {now}.", ""]
-
-    lines += ["## Budget and run time", ""]
-    flat = _flatten(meta)
-    lines += [f"- `{k}`: {v}" for k, v in flat.items()] or ["- (no run metadata given)"]
-    if isinstance(flat.get("wall_s"), (int, float)):
-        lines.append(f"- total wall time: {_duration(flat['wall_s'])}")
-    lines.append("")
+    lines = header("Toward Nonlinear Local RL Rules through Neuroevolution: reproduction report", meta)
     if has_online:
         lines += ["Online evaluation runs:", "", to_markdown(_runs_table(online_df, evolution_df))]
     if evolution_df is not None and not evolution_df.empty:
@@ -380,9 +345,7 @@ def write_report(
             lines += [f"### {caption}", "", f"![{caption}]({name})", ""]
 
     lines += [f"_Report written in {time.perf_counter() - started:.1f} s._", ""]
-    report = out / "report.md"
-    report.write_text("\n".join(lines), encoding="utf-8")
-    return report
+    return write_markdown(out / "report.md", lines)
 
 
 def _expand(run_dirs_or_glob) -> list[Path]:

@@ -7,7 +7,7 @@
 * :func:`choose` — the uniform default (the reading with the smallest worst-task gap to Table 2's
   Gen 100 column, median over seeds) and the per-task profile (each task's closest reading);
 * :func:`write_study` — ``study.md``, ``cells.csv``, ``readings.csv`` into a folder;
-  ``python -m plasticrl.report.study ROOT [OUT]`` and the sweep's callback call it.
+  ``python -m plasticrl.report study ROOT... [--out OUT]`` and the sweep's callback call it.
 
 Everything is read from parquet and YAML files (``OmegaConf.load``: data only); nothing executes.
 The cell rows (``cells.csv``) are small: they are what ``docs/results/study/`` commits, and every table
@@ -27,6 +27,7 @@ from omegaconf import DictConfig
 
 from .. import paper
 from ..stats import run_values, spread
+from .common import gap, write_markdown
 from .tables import format_number, format_spread, to_markdown
 
 #: Columns of :func:`summarise_run`'s rows, in order.
@@ -149,10 +150,6 @@ def collect(root: Path) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=list(CELL_COLUMNS))
 
 
-def _gap(value: float, ref: float) -> float:
-    return abs(value - ref) / abs(ref) if ref and not (math.isnan(value) or math.isnan(ref)) else math.nan
-
-
 def readings_table(cells: pd.DataFrame, column: str = "test_final") -> pd.DataFrame:
     """Reading x task: ``median``, ``min``, ``max`` over seeds of ``column``, ``seeds``, ``paper``, ``gap``
     (``|median - paper| / |paper|``, the paper's Table 2 value of that column: Gen 100 for ``test_final``)."""
@@ -162,7 +159,7 @@ def readings_table(cells: pd.DataFrame, column: str = "test_final") -> pd.DataFr
         med, lo, hi = spread(g[column])
         ref = paper.table2_value(task, agent)
         rows.append({"reading": reading, "task": task, "scale": scale, "column": column_name(task, scale),
-                     "seeds": int(len(g)), "median": med, "min": lo, "max": hi, "paper": ref, "gap": _gap(med, ref)})
+                     "seeds": int(len(g)), "median": med, "min": lo, "max": hi, "paper": ref, "gap": abs(gap(med, ref))})
     out = pd.DataFrame(rows, columns=["reading", "task", "scale", "column", "seeds", "median", "min", "max", "paper", "gap"])
     order = {t: i for i, t in enumerate(paper.TASKS)}
     return out.sort_values(["task", "scale", "reading"], key=lambda s: s.map(order) if s.name == "task" else s).reset_index(drop=True)
@@ -254,9 +251,7 @@ def write_study(roots, out: Path | None = None, cells: pd.DataFrame | None = Non
             readings_markdown(cells), "",
             "## Generation 0's best rule: median [min, max] (seeds)", "", readings_markdown(cells, "test_gen0"), "",
             "## The default, chosen by the criterion", "", choice_markdown(cells)]
-    path = out / "study.md"
-    path.write_text("\n".join(text), encoding="utf-8")
-    return path
+    return write_markdown(out / "study.md", text)
 
 
 class StudyCallback(Callback):
@@ -264,28 +259,3 @@ class StudyCallback(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
         print(f"study: {write_study(Path(config.hydra.sweep.dir))}")
-
-
-def main(argv=None) -> int:
-    import argparse
-
-    ap = argparse.ArgumentParser(prog="python -m plasticrl.report.study", description="the study's tables from its run folders")
-    ap.add_argument("roots", nargs="+", help="study folders (<task>/<reading>/s<seed>/ cells), e.g. outputs/study")
-    ap.add_argument("--out", help="where to write study.md, cells.csv, readings.csv (default: the first folder)")
-    ap.add_argument("--commands", action="store_true",
-                    help="print each finished cell's command with its folder instead (rerunning them re-tests a cell "
-                         "whose run id is stale and skips the others)")
-    args = ap.parse_args(argv)
-    if args.commands:
-        for root in args.roots:
-            for online in sorted(Path(root).glob("*/*/s*/online.parquet")):
-                d = online.parent
-                print(f"{cell_command(d, d.parent.parent.name, d.parent.name, int(d.name[1:]))} "
-                      f"evaluation.progress=false hydra.run.dir={d}")
-        return 0
-    print(write_study(args.roots, Path(args.out) if args.out else None))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

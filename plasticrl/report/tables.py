@@ -36,6 +36,7 @@ import pandas as pd
 from ..errors import ConfigError
 
 from .. import paper
+from .common import gap
 from ..stats import (
     LABEL_COLUMNS,
     LABEL_ORDER,
@@ -156,7 +157,7 @@ def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = Non
 
     Columns: ``task``, ``agent``, ``label`` (the paper's label; the evolved rule's names the generations
     it actually reached, e.g. "Rule (Gen 30)" for a reduced budget), ``window``, ``runs``, ``median``,
-    ``min``, ``max``, ``paper`` and ``gap`` (``(median - paper) / |paper|``: positive is above the paper).
+    ``min``, ``max``, ``paper`` and ``gap`` (:func:`plasticrl.report.common.gap`: positive is above the paper).
     """
     values = run_values(online_df, last)
     labels = generation_labels(online_df, evolution_df)
@@ -174,7 +175,7 @@ def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = Non
                 "task": task, "agent": agent, "label": labels.get((task, agent), paper.agent_label(agent)),
                 "window": int(last if last is not None else paper.last_episodes(task)), "runs": int(len(sel)),
                 "median": med, "min": lo, "max": hi, "paper": ref,
-                "gap": (med - ref) / abs(ref) if ref and not math.isnan(ref) else math.nan,
+                "gap": gap(med, ref),
             })
     return categorise(pd.DataFrame(rows))
 

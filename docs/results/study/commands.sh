@@ -4,7 +4,7 @@
 # tests/test_study.py to compose to the run id the cell's tables carry); rerunning skips what is done with the same
 # run id, tests again what has another, and resumes a cell that stopped from its checkpoint. `threads` changes no
 # number (tested). Summaries:
-#   python -m plasticrl.report.study outputs/study outputs/study_reduced --out docs/results/study
+#   python -m plasticrl.report study outputs/study outputs/study_reduced --out docs/results/study
 #   make report        # redraws the docs' tables from cells.csv
 # To run the whole grid again from nothing, the steps below in order (or `make study` for the paper-scale part).
 set -u
@@ -20,7 +20,7 @@ PL=${PL:-.venv/bin/plasticrl}
 $PL +experiment=study seed=0,1,2 +reading=output_major,bias_first,input_major,onehot3,sync threads=1
 # 2. Cells whose tables carried a run id from before a config change were tested again (training reused from the
 #    finished checkpoint; identical numbers, compared cell by cell): the commands printed by
-#    python -m plasticrl.report.study outputs/study outputs/study_reduced --commands
+#    python -m plasticrl.report study outputs/study outputs/study_reduced --commands
 # 3. cart pole and NS mountain car at reduced budgets (the paper's scale does not fit 2 cores in a session):
 #    cart pole 3 x 100 generations with every episode capped at 2000 steps (training and testing);
 #    NS mountain car 1 x 20 generations (30 x 3000 testing). These ran before evolution.target existed (every

@@ -175,10 +175,13 @@ class Expected(NamedTuple):
     leaves: list  # per rule: [(probability, returns[E], choices)] of every enumerated leaf
 
 
-def expected_returns(sim, W: np.ndarray, E: int, seed: int, first_rule: int = 0, max_branches: int = 64,
+def expected_returns(run_jobs, max_ties: int, W: np.ndarray, E: int, seed: int, first_rule: int = 0, max_branches: int = 64,
                      fallback_trials: int = 5, fallback_first_trial: int = 0) -> Expected:
-    """The exact expectation of each episode's return over the tie-break distribution, per rule."""
-    P, M = W.shape[0], sim.max_ties
+    """The exact expectation of each episode's return over the tie-break distribution, per rule.
+
+    ``run_jobs``, ``max_ties``: the job runner and the ties its logs keep, as for :func:`memo_plan`
+    (:meth:`plasticrl.simulate.Simulator.run_jobs` and ``Simulator.max_ties``)."""
+    P, M = W.shape[0], int(max_ties)
     leaves: list[list] = [[] for _ in range(P)]
     capped = np.zeros(P, dtype=bool)
     frontier = [(i, ()) for i in range(P)]  # (rule, choices at the first ties); the later ties take choice 0
@@ -188,7 +191,7 @@ def expected_returns(sim, W: np.ndarray, E: int, seed: int, first_rule: int = 0,
         for j, (_, pre) in enumerate(frontier):
             scripts[j, : len(pre)] = pre
         rows = np.array([i for i, _ in frontier], dtype=np.int64)
-        jobs = sim.run_jobs(W, rows, rows + first_rule, np.zeros(len(rows), dtype=np.int64), E, seed, scripts,
+        jobs = run_jobs(W, rows, rows + first_rule, np.zeros(len(rows), dtype=np.int64), E, seed, scripts,
                             np.full(len(rows), M, dtype=np.int64))
         nxt = []
         for j, (i, pre) in enumerate(frontier):
@@ -213,7 +216,7 @@ def expected_returns(sim, W: np.ndarray, E: int, seed: int, first_rule: int = 0,
         out[i] = sum(p * r for p, r, _ in leaves[i])
         if capped[i] and mass < 1.0:
             # the rest of the mass: sampled trials whose branch is not among the leaves
-            jobs_i = sim.run_jobs(W[i : i + 1], np.zeros(fallback_trials, dtype=np.int64), np.full(fallback_trials, first_rule + i),
+            jobs_i = run_jobs(W[i : i + 1], np.zeros(fallback_trials, dtype=np.int64), np.full(fallback_trials, first_rule + i),
                                   np.arange(fallback_trials) + fallback_first_trial, E, seed)
             known = {ch for _, _, ch in leaves[i]}
             outside = [k for k in range(fallback_trials)

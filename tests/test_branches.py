@@ -107,7 +107,8 @@ def brute_force_expectation(task, rule, w, episodes):
 def test_expected_returns_equal_a_brute_force_weighted_mean(name, rule, weights):
     task = make_task(name, "partial", "task.max_steps=120")
     w = np.array(TABLE4[name]) if weights == "paper" else np.random.default_rng(8).uniform(-1, 1, rule_size(rule.form))
-    ours = expected_returns(Simulator(task, rule), w[None, :], 4, seed=0, max_branches=10_000)
+    sim = Simulator(task, rule)
+    ours = expected_returns(sim.run_jobs, sim.max_ties, w[None, :], 4, seed=0, max_branches=10_000)
     want, n_leaves = brute_force_expectation(task, rule, w, 4)
     assert not ours.capped[0] and ours.branches[0] == n_leaves > 1
     np.testing.assert_allclose(ours.returns[0], want, rtol=1e-12, atol=1e-9)
@@ -118,7 +119,7 @@ def test_expected_returns_past_the_cap_say_so_and_stay_close():
     task = make_task("acrobot", "partial", "task.max_steps=500")
     W = np.random.default_rng(1).uniform(-1, 1, (5, 6))[1:2]  # the rule with later ties
     sim = Simulator(task, RuleSettings(order_major="output"))  # the reading under which its ties come late
-    ex = expected_returns(sim, W, 30, seed=3, max_branches=8, fallback_trials=40)
+    ex = expected_returns(sim.run_jobs, sim.max_ties, W, 30, seed=3, max_branches=8, fallback_trials=40)
     assert ex.capped[0] and ex.branches[0] == 8
     sampled = sim.run(W, 200, 30, seed=11).returns[0, :, -3:].mean()
     assert abs(ex.returns[0, -3:].mean() - sampled) < 0.1 * abs(sampled)
@@ -142,3 +143,20 @@ def test_memo_plan_takes_the_job_runner_it_is_given():
     assert len(waves) >= 1 and sum(waves) == simulated == len(jobs.returns) < W.shape[0] * 8
     every = sim.run(W, 8, 4, seed=5)
     assert jobs.returns[source.reshape(-1)].reshape(every.returns.shape).tobytes() == every.returns.tobytes()
+
+
+def test_expected_returns_takes_the_job_runner_it_is_given():
+    """expected_returns, like memo_plan, calls only the runner it is handed: once per level of the tie tree."""
+    task = make_task("mountain_car", "partial", "task.max_steps=120")
+    sim = Simulator(task, RuleSettings())
+    w = np.array(TABLE4["mountain_car"])[None, :]
+    calls = []
+
+    def runner(*args, **kw):
+        calls.append(len(args[1]))
+        return sim.run_jobs(*args, **kw)
+
+    ex = expected_returns(runner, sim.max_ties, w, 4, seed=0, max_branches=10_000)
+    assert len(calls) >= 2 and sum(calls) == ex.branches[0]  # the first level, then one job per further leaf
+    again = expected_returns(sim.run_jobs, sim.max_ties, w, 4, seed=0, max_branches=10_000)
+    assert again.returns.tobytes() == ex.returns.tobytes()

@@ -71,7 +71,7 @@ def test_both_kernels_give_byte_identical_numbers(update):
     from plasticrl.simulate import Simulator
 
     task = pendulum()
-    rule = RuleSettings(update=update)
+    rule = RuleSettings(update=update, state_reset="episode" if update == "sync" else "step")
     W = np.random.default_rng(1).normal(size=(12, rule.n_weights))
     jobs = [Simulator(task, rule, kernel=k).run_jobs(W, np.arange(12), np.arange(12), np.zeros(12), 4, seed=3)
             for k in ("scalar", "lanes")]
@@ -177,7 +177,8 @@ def test_cli_evolves_and_tests_the_outside_family_on_both_kernels_with_identical
                    "evaluation.episodes=3", "evaluation.memo=false", "evaluation.progress=false",
                    f"evaluation.kernel={kernel}", f"hydra.run.dir={out}", env=cli_env)
         assert res.returncode == 0, res.stderr
-        tables[kernel] = [pd.read_parquet(out / f) for f in ("evolution.parquet", "online.parquet")]
+        frames = [pd.read_parquet(out / f) for f in ("evolution.parquet", "online.parquet")]
+        tables[kernel] = [f.drop(columns=[c for c in f.columns if c == "wall_s"]) for f in frames]  # the clock differs
     for a, b in zip(tables["scalar"], tables["lanes"]):
         pd.testing.assert_frame_equal(a, b)
     online = tables["lanes"][1]

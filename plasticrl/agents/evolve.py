@@ -84,7 +84,7 @@ class LocalBackend:
 
 
 def _expected_chunk(sim, X, n_episodes, seed, first_rule, max_branches, fallback_trials):
-    ex = expected_returns(sim, X, n_episodes, seed, first_rule=first_rule, max_branches=max_branches,
+    ex = expected_returns(sim.run_jobs, sim.max_ties, X, n_episodes, seed, first_rule=first_rule, max_branches=max_branches,
                           fallback_trials=fallback_trials)
     return ex.returns, ex.branches, ex.capped
 

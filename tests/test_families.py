@@ -114,6 +114,7 @@ def _family_module(tmp_path, name, body):
 
 GOOD = """
     from numba import njit
+    from plasticrl.simd.generic import ld, splat, st
     STATE_NAMES = ("x",)
     PARAM_NAMES = ("n_actions",)
     @njit
@@ -121,7 +122,7 @@ GOOD = """
         state[0] = 0.0
     @njit
     def step(state, action, params, z=0.0, mc=0):
-        return -1.0, False
+        return splat(-1.0, z), splat(0.0, z) != 0.0
 """
 
 
@@ -140,6 +141,36 @@ def test_a_malformed_family_is_a_one_line_error(tmp_path, name, body, message):
         load_family(name)
     text = str(err.value)
     assert text.startswith("task.family: ") and message in text and "\n" not in text
+
+
+def _task_cfg(family):
+    return {"name": "t", "family": family, "max_steps": 10, "physics": {"n_actions": 2},
+            "observation": {"center": [0.0], "half_range": [1.0], "partial": ["x"]}}
+
+
+@pytest.mark.parametrize("name, step, message", [
+    ("fam21_branchy", "if ld(state, 0, z) > 0.0:\n            st(state, 0, 1.0)\n        return splat(-1.0, z), splat(0.0, z) != 0.0",
+     "reset/step/observable do not compile for a float state row and a lane vector: TypingError"),
+    ("fam21_triple", "return -1.0, False, 0", "do not compile"),
+    ("fam21_scalar_done", "return -1.0, False", "vwhere(Literal[bool](False), float64, float64)"),
+])
+def test_a_family_that_does_not_compile_for_both_kernels_is_a_one_line_error(tmp_path, name, step, message):
+    """A step that branches on a comparison (no lane mask is a bool) or returns the wrong shape fails at
+    build_task, before anything runs, on one line."""
+    _family_module(tmp_path, name, GOOD.replace("return splat(-1.0, z), splat(0.0, z) != 0.0", step))
+    load_family(name)  # the declarations are fine
+    with pytest.raises(ConfigError) as err:
+        build_task(_task_cfg(name))
+    text = str(err.value)
+    assert text.startswith(f"task.family: family module {name!r}: ") and message in text and "\n" not in text
+
+
+def test_a_good_outside_family_builds_and_steps(tmp_path):
+    _family_module(tmp_path, "fam21_ok", GOOD)
+    task = build_task(_task_cfg("fam21_ok"))
+    state = np.ones(4)
+    env_reset(task.family_id, state, task.levels[0])
+    assert state[0] == 0.0 and env_step(task.family_id, state, 1, task.levels[0]) == (-1.0, False)
 
 
 @pytest.mark.parametrize("name", ["no_such_family_21", "pkg21.nothing", "3d", "", 7])

@@ -124,6 +124,8 @@ def build_task(cfg: Mapping[str, Any], observability: str = "partial") -> Task:
         levels[:, module.PARAM_NAMES.index(param)] = scale * np.asarray(values)
         level_values = np.asarray(values, dtype=np.float64)
 
+    if isinstance(family_id, FamilyHandle):  # an outside family: does it compile as the kernels need it?
+        core.check_compiles(family_id, family, levels, obs_idx, center, half)
     return Task(
         name=name,
         family=family,

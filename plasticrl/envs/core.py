@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from ..simd import vsplat, vstore, vwhere, vzero
 from ..simd.generic import ld, st
 from . import acrobot, cart_pole, mountain_car
 from .family import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, FamilyHandle, FamilyType
@@ -121,3 +122,40 @@ def _env_observe(family, state, obs_idx, center, half, out, z=0.0, mc=0):
         return impl
     if isinstance(family, (FamilyType, types.Integer)):
         return lambda family, state, obs_idx, center, half, out, z=0.0, mc=0: observe(state, obs_idx, center, half, out, z)
+
+
+@njit(cache=True, error_model="numpy")
+def _probe(family, state, params, obs_idx, center, half, out, S, P, OUT, T, live):
+    """One reset, step and observation of ``family`` on a float row and on lane rows, as the kernels use
+    them (compiling this is the check; the numbers are not looked at)."""
+    env_reset(family, state, params)
+    r, done = env_step(family, state, 0, params)
+    env_observe(family, state, obs_idx, center, half, out)
+    z = vzero(4, 4)
+    mc = (0, T, live)
+    rv, dv = env_step(family, S, vsplat(0.0, z), P, z, mc)
+    env_observe(family, S, obs_idx, center, half, OUT, z, mc)
+    vstore(OUT, 0, vwhere(dv, 1.0, 0.0) + rv)
+    return float(r) + (1.0 if done else 0.0)
+
+
+def check_compiles(family, name: str, levels: np.ndarray, obs_idx, center, half) -> None:
+    """An outside family's ``reset``/``step``/``observable`` compile for a float state row and for a lane
+    vector, with the types the kernels need (``(float, bool)``; ``(LaneVec, LaneMask)``); else a one-line
+    :class:`~plasticrl.errors.ConfigError` of ``task.family`` (numba's first informative line). Cached on disk
+    per module digest, like the kernels."""
+    from ..errors import ConfigError
+
+    L, n_p, d = 4, levels.shape[1], obs_idx.shape[0]
+    try:
+        _probe(family, np.zeros(MAX_STATE), levels[0].copy(), obs_idx, center, half, np.zeros(max(d, 1)),
+               np.zeros((MAX_STATE, L)), np.repeat(levels[0][:, None], L, axis=1), np.zeros((max(d, 1), L)),
+               np.zeros((3, L)), np.zeros(L, dtype=np.int64))
+    except Exception as err:  # numba's typing errors are many lines: keep the first informative one
+        skip = ("Failed in ", "During:", "File ", "^", "- Resolution failure", "Rewrite", "raised from", "- argument")
+        lines = [ln.strip() for ln in str(err).splitlines()]
+        lines = [ln for ln in lines if ln and not ln.startswith(skip) and not set(ln) <= set("^ ")] or [type(err).__name__]
+        text = " ".join(lines[:2])
+        text = text if len(text) <= 240 else text[:237] + "..."
+        raise ConfigError("task.family", f"family module {name!r}: reset/step/observable do not compile for a float "
+                                         f"state row and a lane vector: {type(err).__name__}: {text}") from None

@@ -104,17 +104,6 @@ def _trace_cull(tr_f, tr_e, pos, tr_n, tr_min):
 
 
 @njit(cache=True)
-def traces_decay(tr_f, tr_e, pos, tr_n, tr_min, factor):
-    """Multiply every trace by ``factor``; drop those below the threshold ``tr_min[0]``."""
-    for loc in range(tr_n[0] - 1, -1, -1):
-        e = tr_e[loc] * factor
-        if e < tr_min[0]:
-            _trace_remove(tr_f, tr_e, pos, tr_n, loc)
-        else:
-            tr_e[loc] = e
-
-
-@njit(cache=True)
 def traces_accumulate(tr_f, tr_e, pos, tr_n, tr_min, feats, replacing):
     """``e_f += 1`` for each feature in ``feats`` (accumulating traces), or ``e_f = 1`` (``replacing``)."""
     cap = tr_f.shape[0]

@@ -10,7 +10,6 @@ reference agent sees exactly the states the kernel sees.
 """
 
 import math
-import time
 
 _MASK = (1 << 64) - 1
 _GOLDEN = 0x9E3779B97F4A7C15
@@ -212,10 +211,3 @@ def reference_run_trial(task, settings, n_episodes, seed, trial=0, memory=10**6,
         if max_total_steps is not None and total_steps >= max_total_steps:
             break
     return returns, steps
-
-
-def reference_steps_per_second(task, settings, n_steps=20_000, seed=0):
-    """Agent steps per second of the plain-Python learner (environment included)."""
-    t0 = time.perf_counter()
-    _, steps = reference_run_trial(task, settings, 10**9, seed, max_total_steps=n_steps)
-    return sum(steps) / (time.perf_counter() - t0)

@@ -76,11 +76,11 @@ def run_config(cfg: DictConfig, run_dir: str | Path) -> Result:
         return job.run(out)
 
 
-def make_task(name: str, observability: str = "partial", **overrides) -> Task:
+def make_task(name: str, observability: str = "partial", config_dir: str | None = None, **overrides) -> Task:
     """The task ``name`` (``mountain_car``, ``mountain_car_vp``, ``ns_mountain_car``, ``acrobot``,
-    ``cart_pole``) as the kernels see it; ``overrides`` are keys of the task config
-    (``max_steps=500``, ``physics__n_actions=2``)."""
-    cfg = compose_job([f"task={name}"], **{f"task__{k}": v for k, v in overrides.items()})
+    ``cart_pole``, or a task of ``config_dir``: ``make_task("pendulum", config_dir="examples/families/conf")``)
+    as the kernels see it; ``overrides`` are keys of the task config (``max_steps=500``, ``physics__n_actions=2``)."""
+    cfg = compose_job([f"task={name}"], config_dir, **{f"task__{k}": v for k, v in overrides.items()})
     return build_task(cfg.task, observability)
 
 

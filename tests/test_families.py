@@ -62,6 +62,10 @@ def test_partial_observability_is_the_angle_without_its_velocity():
     out = np.zeros(2)
     env_observe(task.family_id, state, task.obs_idx, task.obs_center, task.obs_half, out)
     np.testing.assert_array_equal(out, [np.cos(0.5), np.sin(0.5)])
+    import plasticrl
+
+    api = plasticrl.make_task("pendulum", config_dir=str(CONF), max_steps=50)  # the Python API finds it too
+    assert api.family_id == task.family_id and api.max_steps == 50
 
 
 @pytest.mark.parametrize("update", ["async", "sync"])

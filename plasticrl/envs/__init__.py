@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import ConfigError, as_number, require
 from . import core
-from .family import BUILTIN as FAMILIES, FamilyHandle, load_family, obs_names
+from .family import FamilyHandle, load_family, obs_names
 
 OBSERVABILITIES = ("partial", "full")
 

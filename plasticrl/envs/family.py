@@ -38,7 +38,6 @@ from pathlib import Path
 from types import ModuleType
 
 from numba import types
-from numba.core import cgutils  # noqa: F401  (numba's extension API, imported before registering)
 from numba.core.imputils import lower_constant
 from numba.extending import NativeValue, models, register_model, typeof_impl, unbox
 

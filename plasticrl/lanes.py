@@ -311,7 +311,9 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
 
     The numba kernel behind it (``kernel.numba``; the lane machine is ``plasticrl.lanes._lane_worker``,
     for ``inspect_asm``) is compiled once per ``(lanes, fast, register)``, cached on disk, and shared by
-    all specs, whose switches it takes as a runtime tuple; ``kernel`` itself is a thin Python function.
+    all specs, whose switches it takes as a runtime tuple; ``kernel`` itself is a thin Python function. The
+    paper's three families share that compilation (``task.family`` is a runtime int); a family from outside
+    the package is an argument type of its own, so the lane machine is compiled (and cached) once more for it.
     """
     FAMILY = spec.family
     FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:])

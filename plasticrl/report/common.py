@@ -3,8 +3,9 @@
 * :func:`gap`: ``(ours - paper) / |paper|``, one definition for Table 2's ``gap`` column, the study's
   readings table and the per-task summaries (they show it signed or as a size);
 * :func:`header`: the title, the time of writing and the "Budget and run time" section of a report;
-* :func:`write_markdown`: a report's lines onto disk atomically (:func:`plasticrl.io.write_text`: a
-  temporary file renamed into place, so an interrupted write leaves the earlier report).
+* :func:`write_markdown`, :func:`write_csv`: a report's lines or a summary table onto disk atomically
+  (:func:`plasticrl.io.atomic_write`: a temporary file renamed into place, so an interrupted write leaves the
+  earlier file); the figures (``figures.save_figure``) and parquet tables are written the same way.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from ..io import write_text
+from ..io import atomic_write, write_text
 
-__all__ = ["duration", "flatten", "gap", "header", "write_markdown"]
+__all__ = ["duration", "flatten", "gap", "header", "write_csv", "write_markdown"]
 
 
 def gap(ours: float, paper_value: float) -> float:
@@ -68,3 +69,8 @@ def header(title: str, meta: Mapping | None) -> list[str]:
 def write_markdown(path, lines: Iterable[str]) -> Path:
     """``lines`` joined by newlines into ``path``, atomically."""
     return write_text(Path(path), "\n".join(lines))
+
+
+def write_csv(df, path, **kwargs) -> Path:
+    """``df.to_csv(path, **kwargs)``, atomically."""
+    return atomic_write(Path(path), lambda tmp: df.to_csv(tmp, **kwargs))

@@ -60,10 +60,10 @@ def new_figure(size_in) -> Figure:
 
 
 def save_figure(fig: Figure, path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, format="png")
-    return path
+    """``fig`` as a PNG at ``path``, atomically (:func:`plasticrl.io.atomic_write`)."""
+    from ..io import atomic_write
+
+    return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 
 
 def _no_data(ax, text: str) -> None:

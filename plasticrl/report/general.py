@@ -26,7 +26,7 @@ import pandas as pd
 
 from .. import paper
 from ..normalise import NORMALISED_TASKS
-from .common import header, write_markdown
+from .common import header, write_csv, write_markdown
 from .figures import new_figure, save_figure
 from .tables import format_number, ordered, to_markdown
 
@@ -259,7 +259,7 @@ def write_study_report(run_dirs: Iterable, out_dir, meta: Mapping | None = None,
     compare = None
     if transfer:
         compare = pd.concat([t["df"] for t in transfer], ignore_index=True)
-        compare.to_csv(out / "transfer.csv", index=False, float_format="%.4f")
+        write_csv(compare, out / "transfer.csv", index=False, float_format="%.4f")
         lines += ["## Transfer matrix", "", matrix_markdown(compare), ""]
         if figures:
             heatmap(compare, out / "transfer.png")
@@ -268,7 +268,7 @@ def write_study_report(run_dirs: Iterable, out_dir, meta: Mapping | None = None,
     if full:
         g = full[0]
         comp = comparison(g["df"], compare)
-        comp.to_csv(out / "general.csv", index=False, float_format="%.4f")
+        write_csv(comp, out / "general.csv", index=False, float_format="%.4f")
         lines += ["## The general rule on each task", "", f"Run: `{g['dir']}`.", "", _comparison_markdown(comp)]
         reached = comp["within"].dropna()
         if len(reached):
@@ -276,7 +276,7 @@ def write_study_report(run_dirs: Iterable, out_dir, meta: Mapping | None = None,
                       f"largest gap {comp['gap'].max():.3f}.", ""]
     loo = leave_one_out(general)
     if not loo.empty:
-        loo.to_csv(out / "leave_one_out.csv", index=False, float_format="%.4f")
+        write_csv(loo, out / "leave_one_out.csv", index=False, float_format="%.4f")
         show = pd.DataFrame({"held-out task": [paper.task_label(t) for t in loo["held_out"]], "return": loo["mean_return"],
                              "normalised": loo["normalised"], "paper Gen 0": loo["paper_gen0"],
                              "above Gen 0": ["yes" if v else "no" for v in loo["above_gen0"]],

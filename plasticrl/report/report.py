@@ -35,7 +35,8 @@ from plasticrl.errors import ConfigError
 
 from .. import paper
 from . import figures
-from .common import duration, gap as relative_gap, header, write_markdown
+from ..io import write_parquet
+from .common import duration, gap as relative_gap, header, write_csv, write_markdown
 from .tables import (
     categorise,
     generation_labels,
@@ -224,8 +225,7 @@ def _evolution_time(evolution_df: pd.DataFrame) -> pd.DataFrame:
 
 
 def _write_parquet(df: pd.DataFrame, path: Path) -> Path:
-    categorise(df).to_parquet(path, index=False)
-    return path
+    return write_parquet(categorise(df), path)  # atomically
 
 
 def _schedule_from(df: pd.DataFrame | None, given):
@@ -482,5 +482,5 @@ def redraw(
     if not long.empty:
         roots = _expand(run_dirs_or_glob)
         budgets = task_budgets(inputs["online"], tables["evolution"], roots[0] if len(roots) == 1 else Path("/"))
-        table2_csv(long, tables["online"], budgets).to_csv(Path(out_dir) / "table2.csv", index=False)
+        write_csv(table2_csv(long, tables["online"], budgets), Path(out_dir) / "table2.csv", index=False)
     return report

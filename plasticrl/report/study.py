@@ -27,7 +27,7 @@ from omegaconf import DictConfig
 
 from .. import paper
 from ..stats import run_values, spread
-from .common import gap, write_markdown
+from .common import gap, write_csv, write_markdown
 from .tables import format_number, format_spread, to_markdown
 
 #: Columns of :func:`summarise_run`'s rows, in order.
@@ -242,8 +242,8 @@ def write_study(roots, out: Path | None = None, cells: pd.DataFrame | None = Non
     out = Path(out or roots[0])
     out.mkdir(parents=True, exist_ok=True)
     cells = pd.concat([collect(r) for r in roots], ignore_index=True) if cells is None else cells
-    cells.to_csv(out / "cells.csv", index=False)
-    readings_table(cells).to_csv(out / "readings.csv", index=False)
+    write_csv(cells, out / "cells.csv", index=False)
+    write_csv(readings_table(cells), out / "readings.csv", index=False)
     text = ["# Study: readings x tasks x seeds", "",
             f"{len(cells)} finished cell(s) under `{root}`; each is `plasticrl task=<task> +reading=<reading> seed=<seed>` "
             "at the paper's scale unless the cell's row says otherwise (cells.csv: generations, trials).", "",

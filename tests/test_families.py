@@ -1,4 +1,4 @@
-"""The families grid (issue 22): the preset's cells, and the summary of a finished cell (plasticrl.report.families)."""
+"""The families grid (issue 22): the preset's cells, and the summary of a finished cell (plasticrl.report families)."""
 
 import numpy as np
 

@@ -8,7 +8,7 @@
 * :func:`families_table` — task x rule x optimiser: the test median as median [min, max] over seeds;
 * :func:`figure` — test return against fitness evaluations (``rule_gen0`` after generation 0's evaluations,
   ``rule_final`` after all of them; median over seeds), beside the training curves;
-* ``python -m plasticrl.report.families ROOT [--out DIR] [--doc docs/families.md]``.
+* ``python -m plasticrl.report families ROOT [--out DIR] [--figure F.png]``.
 
 Everything is read from parquet and YAML (``OmegaConf.load``); nothing executes. ``cells.csv`` is small and is
 what ``docs/results/families/`` commits; the table and figure are redrawn from it and the training curves
@@ -24,6 +24,7 @@ import pandas as pd
 
 from ..io import read_table
 from ..stats import per_trial_means
+from .common import write_csv
 from .tables import format_number, to_markdown
 
 RULES = ("eq3", "abcd", "abcd_mod", "abcd_synapse")
@@ -239,34 +240,9 @@ def write_families(root: Path, out: Path) -> Path:
     cells, curves = collect(root)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cells.to_csv(out / "cells.csv", index=False, float_format="%.6g")
-    curves.to_csv(out / "curves.csv", index=False, float_format="%.6g")
+    write_csv(cells, out / "cells.csv", index=False, float_format="%.6g")
+    write_csv(curves, out / "curves.csv", index=False, float_format="%.6g")
     return out / "cells.csv"
-
-
-def main(argv=None) -> int:
-    import argparse
-
-    ap = argparse.ArgumentParser(prog="python -m plasticrl.report.families", description="the families grid's tables")
-    ap.add_argument("root", help="the sweep folder (outputs/families), or a folder holding cells.csv and curves.csv")
-    ap.add_argument("--out", help="where cells.csv, curves.csv go (default: ROOT)")
-    ap.add_argument("--figure", help="also draw the figure to this path (PNG)")
-    args = ap.parse_args(argv)
-    root = Path(args.root)
-    if (root / "cells.csv").exists() and not any(root.glob("*/*/*/s*")):
-        cells, curves = pd.read_csv(root / "cells.csv"), pd.read_csv(root / "curves.csv")
-    else:
-        path = write_families(root, Path(args.out) if args.out else root)
-        cells, curves = pd.read_csv(path), pd.read_csv(path.parent / "curves.csv")
-        print(f"wrote {path} ({len(cells)} cells)")
-    print(families_table(cells))
-    if args.figure:
-        print(f"wrote {figure(cells, curves, Path(args.figure))}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
 
 
 def cells_of(results: Path) -> tuple[pd.DataFrame, pd.DataFrame]:

@@ -10,7 +10,7 @@
 # set for all synapses, abcd/abcd_mod change every output's row alike under tanh, so the rows never part and
 # every action is a tie (docs/semantics.md, "ABCD rules"); the winner-take-all output breaks that symmetry, and
 # all four rules get the same reading. Eq. 3 at the project's default reading: add policy.output=tanh.
-# The cells' table and figure afterwards: python -m plasticrl.report.families outputs/families
+# The cells' table and figure afterwards: python -m plasticrl.report families outputs/families
 policy:
   output: winner
 optimizer:

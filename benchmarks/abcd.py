@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import others, rate, set_threads, table, timed, verdict  # noqa: E402
+from harness import loads, others, rate, set_threads, table, timed, verdict  # noqa: E402
 
 TARGET = 0.9
 FORMS = {"eq3": dict(form=3), "abcd": dict(form=4, normalise="max_abs"),
@@ -87,9 +87,7 @@ def run(args) -> dict:
     print(table(["task", "kernel", "rule", "agent-steps/s", "x synapses", "vs eq3", "others", "target"], rows,
                 f"abcd: {n_rules} rules U(-1,1) x 1 trial x {E} episodes, partial observability, policy.output=winner, "
                 f"1 thread (median of {reps} interleaved repetitions)"))
-    print(f"  target: every ABCD form >= {TARGET}x Eq. 3's agent-steps/s per synapse; load average before "
-          f"{tuple(round(x, 2) for x in out['load_before'])}, after {tuple(round(x, 2) for x in os.getloadavg())}")
-    out["load_after"] = os.getloadavg()
+    print(f"  target: every ABCD form >= {TARGET}x Eq. 3's agent-steps/s per synapse; {loads(out)}")
     return out
 
 

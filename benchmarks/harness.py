@@ -30,6 +30,13 @@ def rate(x: float | None) -> str:
     return f"{x / 1e6:.2f} M" if x >= 1e6 else (f"{x / 1e3:.1f} k" if x >= 1e3 else f"{x:.0f}")
 
 
+def loads(out: dict) -> str:
+    """``load average before (..), after (..)`` of a section (``out["load_before"]``, and now: stored as ``load_after``)."""
+    out["load_after"] = os.getloadavg()
+    r = lambda t: tuple(round(x, 2) for x in t)  # noqa: E731
+    return f"load average before {r(out['load_before'])}, after {r(out['load_after'])}"
+
+
 def table(headers: list[str], rows: list[list], title: str) -> str:
     cells = [[str(c) for c in r] for r in rows]
     widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(headers)]

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import others, rate, set_threads, table, timed, verdict  # noqa: E402
+from harness import loads, others, rate, set_threads, table, timed, verdict  # noqa: E402
 
 TARGET_ONE_TRIAL = 0.9
 TARGET_SYNC = 2.0
@@ -85,9 +85,7 @@ def run(args) -> dict:
                      "same" if same else "NO", others(oth), verdict(ratio >= TARGET_SYNC) if name == "mountain_car" else ""])
     print(table(["workload", "task", "lanes (default) st/s", "scalar st/s", "lanes/scalar", "identical", "others", "target"],
                 rows, f"paths: Simulator.run on evaluation.kernel=lanes vs scalar, 1 thread (median of {reps} interleaved)"))
-    print(f"  targets: one trial >= {TARGET_ONE_TRIAL}x, sync population on mountain car >= {TARGET_SYNC}x; load average "
-          f"before {tuple(round(x, 2) for x in out['load_before'])}, after {tuple(round(x, 2) for x in os.getloadavg())}")
-    out["load_after"] = os.getloadavg()
+    print(f"  targets: one trial >= {TARGET_ONE_TRIAL}x, sync population on mountain car >= {TARGET_SYNC}x; {loads(out)}")
     return out
 
 

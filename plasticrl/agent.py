@@ -32,8 +32,7 @@ from numba import njit
 
 from .envs.core import observe
 from .errors import require
-from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_best, output_activation, policy_forward, synapse_order,
-                     tie_pick)
+from .policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
 from .rng import stream_seed
 from .rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, UPDATE_NAMES, RuleSettings,
                    presynaptic, rule_update)
@@ -156,16 +155,8 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
             elif ended[j]:
                 actions[j] = -1  # the trial's last episode ended: no action
                 continue
-            policy_forward(W, u, net, out)
-            v = net if ARGMAX == ARGMAX_NET else out
-            best, n_best, first = best_first(v)
-            if n_best == 1.0:
-                a = int(first)
-            else:
-                q_tie = S.n_tie[j]
-                a = nth_best(v, best, tie_pick(scripts[j], n_scripts[j], S.rng[j], logs[j], q_tie, S.t_trial[j], int(n_best)))
-                S.n_tie[j] = q_tie + 1
-            output_activation(out, a, OUTPUT)
+            a, n_tie = act(W, u, net, out, ARGMAX, OUTPUT, scripts[j], n_scripts[j], S.rng[j], logs[j], S.n_tie[j], S.t_trial[j])
+            S.n_tie[j] = n_tie
             S.t_trial[j] += 1
             actions[j] = a
 

@@ -227,11 +227,9 @@ class GymSimulator:
         return state
 
     def _weights(self, weights) -> np.ndarray:
-        W = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
-        require(W.shape[1] == self.n_weights, "agent.weights",
-                f"a rule of form {self.rule.form} (window {self.rule.window}) has {self.n_weights} weights on {self.task.name}, got {W.shape[1]}")
-        require(bool(np.all(np.isfinite(W))), "agent.weights", "must be finite numbers")
-        return W
+        from .simulate import Simulator
+
+        return Simulator._weights(self, weights)  # the same check: the genome's length on this task, finite
 
     def run_jobs(self, W: np.ndarray, job_row, job_rule, job_trial, n_episodes: int, seed: int, scripts=None, n_scripts=None,
                  timing: bool = False):

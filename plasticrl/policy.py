@@ -133,6 +133,23 @@ def output_activation(out, action, output_mode, z=0.0):
 
 
 @njit(cache=True, error_model="numpy")
+def act(W, u, net, out, argmax_mode, output_mode, script, n_script, rng, log, n_tie, t_trial):
+    """One action of one trial (the fused trial kernel and the agent-step kernel): the forward pass, the
+    argmax over the net input (``ARGMAX_NET``) or the activation, a tie broken by :func:`tie_pick` as the
+    trial's ``n_tie``-th, then the output layer. Returns ``(action, ties met so far)``."""
+    policy_forward(W, u, net, out)
+    v = net if argmax_mode == ARGMAX_NET else out
+    best, n_best, first = best_first(v)
+    if n_best == 1.0:
+        a = int(first)
+    else:
+        a = nth_best(v, best, tie_pick(script, n_script, rng, log, n_tie, t_trial, int(n_best)))
+        n_tie += 1
+    output_activation(out, a, output_mode)
+    return a, n_tie
+
+
+@njit(cache=True, error_model="numpy")
 def tie_pick(script, n_script, rng, log, q, t_trial, n_best):
     """The choice at a trial's ``q``-th tie among ``n_best`` outputs: ``script[q]`` while the script
     lasts, else a draw from the trial's stream; logged as ``log[q] = (t_trial, n_best, choice)`` while

@@ -171,6 +171,13 @@ def _abcd_change(rule: RuleSettings, coef: np.ndarray, pre: np.ndarray, post: np
     return (m * eta) * (A * P * Q + B * P + C * Q + D)
 
 
+def _normalised(rule: RuleSettings, W):
+    """``W / max|W|`` after a step's update under ``rule.normalise=max_abs`` (Najarro & Risi's), else ``W``."""
+    if rule.normalise == "max_abs" and np.abs(W).max() > 0:
+        return W / np.abs(W).max()
+    return W
+
+
 def reference_abcd_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
     """One RL trial with an ABCD rule (``rule.form`` 4: one coefficient set for every synapse; 5: one per
     synapse, ``w`` read as ``[n_out, n_in, 5]``), in plain Python, written from the definition: every synapse's
@@ -198,8 +205,7 @@ def reference_abcd_trial(task: Task, rule: RuleSettings, w, n_episodes: int, see
             total += r
             t += 1
             W = W + _abcd_change(rule, coef, pre, out, r / task.reward_scale)
-            if rule.normalise == "max_abs" and np.abs(W).max() > 0:
-                W = W / np.abs(W).max()
+            W = _normalised(rule, W)
             if done or t >= task.max_steps:
                 break
             u = un
@@ -265,8 +271,7 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
                 x = float(np.dot(w[:-2], inputs)) + w[-2] + w[-1] * y
                 y = 8 * x / (1 + abs(x))
                 W[j, k] += y
-            if rule.normalise == "max_abs" and np.abs(W).max() > 0:
-                W = W / np.abs(W).max()
+            W = _normalised(rule, W)
             if done or t >= task.max_steps:
                 break
             u = un
@@ -332,8 +337,7 @@ def reference_sync_trial(task: Task, rule: RuleSettings, w, n_episodes: int, see
                 W[j, k] = theta[j, k] + change[(j, k)]
                 if recurrent:
                     Y[(j, k)] = change[(j, k)]
-            if rule.normalise == "max_abs" and np.abs(W).max() > 0:
-                W = W / np.abs(W).max()
+            W = _normalised(rule, W)
             if done or t >= task.max_steps:
                 break
             u = un

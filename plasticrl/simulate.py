@@ -28,8 +28,7 @@ from .branches import distinct_branches, memo_plan
 from .envs import Task
 from .envs.core import MAX_STATE, env_observe, env_reset, env_step
 from .errors import require
-from .policy import (ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, best_first, nth_best, output_activation, policy_forward, synapse_order,
-                     tie_pick)
+from .policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
 from .rng import stream_seed
 from .rule import (
     ABCD_TANH_WARNING,
@@ -165,15 +164,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
         total = 0.0
         t = 0
         while True:
-            policy_forward(W, u, net, out)
-            v = net if ARGMAX == ARGMAX_NET else out
-            best, n_best, first = best_first(v)
-            if n_best == 1.0:
-                a = int(first)
-            else:
-                a = nth_best(v, best, tie_pick(script, n_script, rng, log, n_tie, t_trial, int(n_best)))
-                n_tie += 1
-            output_activation(out, a, OUTPUT)
+            a, n_tie = act(W, u, net, out, ARGMAX, OUTPUT, script, n_script, rng, log, n_tie, t_trial)
             r, done = env_step(FAMILY, state, a, params)
             total += r
             t += 1

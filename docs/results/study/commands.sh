@@ -49,3 +49,7 @@ $PL +experiment=study task=cart_pole +reading=default seed=0 threads=1   # the u
 # 8. session 7 (issue 20): the same queue, resumed from the checkpoints of session 6 (/work/runs/queue.sh: each cell
 #    in turn, nice 19, one thread); then cells.csv updated in place from outputs/study (new cells appended)
 $PL +experiment=study task=cart_pole +reading=onehot3 seed=1 threads=1
+$PL +experiment=study task=cart_pole +reading=default seed=1 threads=1    # in cells.csv as input_major (same config, same run id)
+#    the NS cell (ns_mountain_car default seed 0) was paused with SIGTERM at trial 6 of 10 (its checkpoint resumes) so that
+#    the single-protocol candidate could run: input-major order with the expected fitness (a labelled departure)
+$PL +experiment=study task=mountain_car +reading=input_expected seed=0 threads=1

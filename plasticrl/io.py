@@ -195,7 +195,7 @@ def load_checkpoint(path: Path, kind: str, key: str = "checkpoint") -> dict:
     """
     path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open(path, "rb") as f, np.load(f, allow_pickle=False) as z:  # our handle: closed even when np.load fails
             arrays = {name: z[name] for name in z.files}
         head = json.loads(arrays.pop(_JSON_KEY).tobytes().decode())
         ok = isinstance(head, dict) and head.get("schema") == CHECKPOINT_SCHEMA and head.get("kind") == kind

@@ -145,13 +145,14 @@ def test_a_second_writer_is_refused_at_once_naming_the_holder(tmp_path, cli_env)
     first = start(*endless, f"hydra.run.dir={out}", env=cli_env)
     try:
         wait_for(out / "checkpoint.npz", first)
-        before = sorted(p.name for p in out.iterdir())
+        listing = lambda: sorted(p.name for p in out.iterdir() if not p.name.endswith(".tmp"))  # noqa: E731  (the first's writes in flight)
+        before = listing()
         res = plasticrl(*endless, f"hydra.run.dir={out}", env=cli_env)
         assert res.returncode == 2
         line = one_line(res.stderr)
         assert line.startswith(f"plasticrl: error: hydra.run.dir: {out} is in use by PID {first.pid} on host "
                                f"{socket.gethostname()} since ")
-        assert sorted(p.name for p in out.iterdir()) == before
+        assert listing() == before
     finally:
         first.send_signal(signal.SIGTERM)
         first.communicate(timeout=600)

@@ -152,7 +152,7 @@ def test_lanes_kernel_refuses_what_it_does_not_run():
     with pytest.raises(ValueError):
         lanes_kernel(spec, 0)
     with pytest.raises(ValueError, match="rule forms"):
-        lanes_kernel(spec._replace(form=4))
+        lanes_kernel(spec._replace(form=6))  # forms 1-5 (Eq. 1/2/3 and the ABCD forms) run on lanes
     with pytest.raises(ValueError, match="unknown task family"):
         lanes_kernel(spec._replace(family=7))
 

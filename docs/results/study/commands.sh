@@ -53,3 +53,6 @@ $PL +experiment=study task=cart_pole +reading=default seed=1 threads=1    # in c
 #    the NS cell (ns_mountain_car default seed 0) was paused with SIGTERM at trial 6 of 10 (its checkpoint resumes) so that
 #    the single-protocol candidate could run: input-major order with the expected fitness (a labelled departure)
 $PL +experiment=study task=mountain_car +reading=input_expected seed=0 threads=1
+$PL +experiment=study task=mountain_car +reading=input_expected seed=1 threads=1
+$PL +experiment=study task=mountain_car +reading=input_expected seed=2 threads=1
+$PL +experiment=study task=cart_pole +reading=default seed=2 threads=1    # in cells.csv as input_major

@@ -206,10 +206,11 @@ def node_not_value(job: list[str], cfg, hydra_overrides: list[str], config_dir: 
     ``task.physics=5``) by a value: the job's config would lack every key of that node."""
     from omegaconf import OmegaConf
 
-    plain = [o for o in job if o not in _choices_only(job) and "=" in o]
+    choices = _choices_only(job)
+    plain = [o for o in job if o not in choices and "=" in o]
     if not plain:
         return
-    shape = _shape(_choices_only(job), tuple(hydra_overrides), config_dir)
+    shape = _shape(choices, tuple(hydra_overrides), config_dir)
     if shape is None:
         return
     for o in plain:

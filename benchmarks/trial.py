@@ -2,8 +2,9 @@
 
 Per task: the engine's kernel against the plain-Python ``plasticrl.reference.reference_trial`` (same
 rule, same stream; "same" says whether both produced the same episodes). On mountain car also against
-``benchmarks/minimal.py``, a minimal numba loop of the same work (the serial chain's limit), timed in
-the same run: target kernel >= 0.9x of it.
+``benchmarks/minimal.py``, a minimal numba loop of the same work (the serial chain's limit; the scalar kernel
+under the loop's own synapse order, ``policy.order=output``, and the same returns), timed in the same run:
+target kernel >= 0.9x of it.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ def run(args) -> dict:
     import plasticrl
     from plasticrl.reference import reference_trial
     from plasticrl.rng import stream_seed
-    from plasticrl.simulate import Simulator
+    from plasticrl.simulate import RuleSettings, Simulator
 
     set_threads(1)
     budget, ref_budget = (0.3, 0.3) if args.quick else (args.numba_time, args.ref_time)
@@ -51,15 +52,20 @@ def run(args) -> dict:
         row = [name, f"{length:.0f}", rate(k["steps_per_s"]), others(k["other_cpus"]), rate(r["steps_per_s"]),
                f"{rec['kernel_over_reference']:.0f}", "yes" if same else "NO", verdict(rec["kernel_over_reference"] >= TARGET_OF_REFERENCE)]
         if name == "mountain_car":
+            # the minimal loop visits the synapses output-major (its own fixed order): the kernel runs the same
+            # reading for this comparison (the default, input-major, is timed above)
+            mini = Simulator(task, RuleSettings(order_major="output"), kernel="scalar")
+            mini.run(w, 1, 2, seed=1)  # warm-up (compiles)
+            same_work = mini.run(w, 1, E, seed=1)
             ret, st = np.zeros(E), np.zeros(E, dtype=np.int64)
             seed = stream_seed(np.uint64(1), 0, 0)
             minimal_mountain_car(w, 2, seed, ret, st)  # warm-up
             pairs = []
             for i in range(3 if args.quick else 7):  # interleaved, so that load hits both alike
-                kk, _ = timed(lambda j: sim.run(w, 1, E, seed=1).steps.sum(), budget / 7)
+                kk, _ = timed(lambda j: mini.run(w, 1, E, seed=1).steps.sum(), budget / 7)
                 mm, _ = timed(lambda j: (minimal_mountain_car(w, E, seed, ret, st), st.sum())[1], budget / 7)
                 pairs.append((kk["steps_per_s"], mm["steps_per_s"]))
-            same_min = bool(np.array_equal(ret, first.returns[0, 0]))
+            same_min = bool(np.array_equal(ret, same_work.returns[0, 0]) and np.array_equal(st, same_work.steps[0, 0]))
             ratio = float(np.median([a / b for a, b in pairs]))
             rec["minimal"] = {"steps_per_s": float(np.median([b for _, b in pairs])), "same_returns": same_min,
                               "kernel_over_minimal": ratio, "pairs": pairs}

@@ -125,9 +125,9 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
                 y = S.y[j]
                 if RESET == RESET_STEP:
                     y = 0.0
-                S.y[j] = rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, S.Y[j], rows, cols, un, d, pre, out,
-                                     pre_n, net_n, out_n, S.Hpre[j], S.Hpost[j], S.Htheta[j], S.Hr[j], S.Gpre[j], S.Gpost[j],
-                                     S.Gtheta[j], S.X[j], rs, W_rules[job_row[j]], y, MOD, NORM)
+                S.y[j] = rule_update(FORM, UPDATE, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, S.Y[j], rows, cols, un, d, pre, out,
+                                     (pre_n, net_n, out_n), (S.Hpre[j], S.Hpost[j], S.Htheta[j], S.Hr[j]),
+                                     (S.Gpre[j], S.Gpost[j], S.Gtheta[j], S.X[j]), rs, W_rules[job_row[j]], y, MOD, NORM)
                 if not ended[j]:
                     for k in range(n_in):
                         u[k] = un[k]

@@ -236,8 +236,8 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
         y = vload(X, X_Y, z)
         if RESET == RESET_STEP:
             y = vsplat(0.0, z)
-        y = rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, UN, d, PREV, OUT, PREN, NETN, OUTN,
-                        HP, HQ, HT, HR, GP, GQ, GT, XS, rs, WR, y, rule.modulated, rule.normalise, z, mc)
+        y = rule_update(FORM, UPDATE, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, UN, d, PREV, OUT, (PREN, NETN, OUTN),
+                        (HP, HQ, HT, HR), (GP, GQ, GT, XS), rs, WR, y, rule.modulated, rule.normalise, z, mc)
         vstore(X, X_Y, y)
 
         # next input; a lane whose episode ended starts the next one, or its next job

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .rng import randint
-from .simd.generic import ld, splat, st, tanh, where
+from .simd.generic import ld, per_step, splat, st, tanh, where
 
 ARGMAX_NET, ARGMAX_ACTIVATION = 0, 1
 ARGMAX_NAMES = {"net": ARGMAX_NET, "activation": ARGMAX_ACTIVATION}
@@ -46,7 +46,7 @@ def synapse_order(obs_dim: int, n_out: int, major: str = "output", bias: str = "
     return np.asarray(order, dtype=np.int64)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def policy_forward(W, u, net, out, z=0.0, mc=0):
     """``net = W @ u`` (from 0.0, column by column), ``out = tanh(net)``; ``W`` flat, ``W[j * n_in + k]``.
     Generic (:mod:`plasticrl.simd.generic`): float rows, or lane rows with ``z``/``mc``."""
@@ -59,7 +59,7 @@ def policy_forward(W, u, net, out, z=0.0, mc=0):
         st(out, j, tanh(s, mc))
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def best_first(v, z=0.0):
     """The largest value of ``v``, how many entries share it (a float) and the first index holding it
     (a float). Generic."""
@@ -105,7 +105,7 @@ def select_action(net, out, argmax_mode, rng):
     return argmax_tiebreak(net if argmax_mode == ARGMAX_NET else out, rng)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def first_argmax(v, z=0.0):
     """Index (a float) of the first largest value, no draw: the look-ahead activations of Eq. 1/2. Generic."""
     bv = ld(v, 0, z)
@@ -118,7 +118,7 @@ def first_argmax(v, z=0.0):
     return bi
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def output_activation(out, action, output_mode, z=0.0):
     """Overwrite ``out`` (the tanh activations) with the output layer's activation after choosing
     ``action`` (an index, or a lane vector of them). Generic."""
@@ -132,7 +132,7 @@ def output_activation(out, action, output_mode, z=0.0):
             st(out, j, where(won, ld(out, j, z), 0.0))
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def act(W, u, net, out, argmax_mode, output_mode, script, n_script, rng, log, n_tie, t_trial):
     """One action of one trial (the fused trial kernel and the agent-step kernel): the forward pass, the
     argmax over the net input (``ARGMAX_NET``) or the activation, a tie broken by :func:`tie_pick` as the

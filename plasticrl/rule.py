@@ -52,11 +52,12 @@ that is ``synapse``, and accepting it would make the default ``step`` silently d
 import warnings
 from dataclasses import dataclass
 
-from numba import njit
+from numba import types
+from numba.extending import overload
 
 from .errors import require
 from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, first_argmax, output_activation, policy_forward
-from .simd.generic import fabs, ld, splat, st, where
+from .simd.generic import fabs, ld, per_step, splat, st, where
 
 RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}
@@ -174,13 +175,13 @@ class RuleSettings:
 # operations in the same order. The policy's weights ``W`` are flat (``W[j * n_in + k]``).
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def squash(x):
     """The rule's output activation ``8x / (1 + |x|)``, in (-8, 8)."""
     return 8.0 * x / (1.0 + fabs(x))
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def presynaptic(u, out, d, pre_mode, pre, z=0.0):
     """``pre`` of every input column: ``u`` itself, or with the recurrent inputs replaced by ``out``
     (``PRE_CURRENT``)."""
@@ -191,7 +192,7 @@ def presynaptic(u, out, d, pre_mode, pre, z=0.0):
             st(pre, d + 1 + j, ld(out, j, z))
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def lookahead(W, un, d, argmax_mode, output_mode, pre_mode, net_n, out_n, pre_n, z=0.0, mc=0):
     """Eq. 1/2's one-step simulation: the policy on the new input ``un`` through the *unmodified*
     weights; fills ``out_n`` (post_{t+1}) and ``pre_n`` (pre_{t+1})."""
@@ -200,7 +201,7 @@ def lookahead(W, un, d, argmax_mode, output_mode, pre_mode, net_n, out_n, pre_n,
     presynaptic(un, out_n, d, pre_mode, pre_n, z)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, post, Wf, r, z=0.0):
     """Eq. 1's moving windows: shift every synapse's history by one and put time ``t`` in front.
     ``Hpre[s * m + l]`` (and ``Hpost``, ``Htheta``) is synapse ``s``'s value at ``t - l``."""
@@ -220,7 +221,7 @@ def push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, post, Wf, r, z=0.0):
     st(Hr, 0, r)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sweep_eq3(Wf, rows, cols, pre, post, r, w, y, reset_each, z=0.0):
     """Eq. 3 over all synapses in order; returns the rule's recurrent state after the sweep."""
     c = ld(w, 3, z) * r + ld(w, 4, z)
@@ -242,7 +243,7 @@ def sweep_eq3(Wf, rows, cols, pre, post, r, w, y, reset_each, z=0.0):
     return y
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sweep_eq2(Wf, rows, cols, pre_n, post_n, pre, post, r, w, y, reset_each, z=0.0):
     """Eq. 2 over all synapses in order; returns the rule's recurrent state after the sweep."""
     c = ld(w, 5, z) * r + ld(w, 6, z)
@@ -267,7 +268,7 @@ def sweep_eq2(Wf, rows, cols, pre_n, post_n, pre, post, r, w, y, reset_each, z=0
     return y
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sweep_eq1(Wf, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, y, reset_each, z=0.0):
     """Eq. 1 with window ``m = Hr.shape[0]`` over all synapses; histories already hold time ``t``.
 
@@ -298,7 +299,7 @@ def sweep_eq1(Wf, rows, cols, pre_n, post_n, Hpre, Hpost, Htheta, Hr, w, y, rese
     return y
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sync_eq3(W, Y, pre, post, r, w, recur, z=0.0):
     """Eq. 3, synchronous: every synapse ``W[j, k]`` at once from the same pre-update values.
 
@@ -329,7 +330,7 @@ def sync_eq3(W, Y, pre, post, r, w, recur, z=0.0):
             st(W, idx, wv + y)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sync_eq2(W, Y, pre_n, post_n, pre, post, r, w, recur, z=0.0):
     """Eq. 2, synchronous (see :func:`sync_eq3`); the inputs in Eq. 2's weight order."""
     n_in = pre.shape[0]
@@ -355,7 +356,7 @@ def sync_eq2(W, Y, pre_n, post_n, pre, post, r, w, recur, z=0.0):
             st(W, idx, wv + y)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, r, z=0.0):
     """Eq. 1's moving windows for the synchronous sweep, lag-major: ``Gpre[l * n_in + k]``,
     ``Gpost[l * n_out + j]``, ``Gtheta[l * n_syn + j * n_in + k]`` and ``Hr[l]`` hold time ``t - l``
@@ -382,7 +383,7 @@ def sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, post, W, r, z=0.0):
     st(Hr, 0, r)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur, z=0.0):
     """Eq. 1 with window ``m = Hr.shape[0]``, synchronous (see :func:`sync_eq3`); histories
     (:func:`sync_push_history`) already hold time ``t``. ``X[n_in]`` is scratch: one row of net inputs,
@@ -420,7 +421,7 @@ def sync_eq1(W, Y, X, pre_n, post_n, Gpre, Gpost, Gtheta, Hr, w, recur, z=0.0):
             st(W, idx, ld(W, idx, z) + y)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def sweep_abcd(W, pre, post, r, w, per_synapse, modulated, z=0.0):
     """The ABCD rules (forms 4/5) on every synapse, in memory order:
     ``W[j, k] += (m * eta) * (((A * pre[k]) * post[j] + B * pre[k]) + C * post[j] + D)``, ``m = r`` when
@@ -448,7 +449,7 @@ def sweep_abcd(W, pre, post, r, w, per_synapse, modulated, z=0.0):
             st(W, idx, ld(W, idx, z) + e * (a * p * q + b * p + c * q + dd))
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def normalise_max_abs(W, z=0.0):
     """``W /= max |W|`` (Najarro & Risi's per-layer normalisation; our policy is one layer). An all-zero ``W``
     (nothing to scale; their division would make NaN) is left as it is."""
@@ -461,41 +462,64 @@ def normalise_max_abs(W, z=0.0):
         st(W, s, ld(W, s, z) / mx)
 
 
-@njit(cache=True, error_model="numpy")
-def rule_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
-                Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, mod, norm, z=0.0, mc=0):
-    """One step of the rule on every synapse, after the action: Eq. 1/2's look-ahead, then the ordered
-    sweep (``SYNC`` false; returns the rule's state ``y`` after it) or the synchronous one (``Y``), or the
-    ABCD sweep (forms 4/5; ``mod``: reward-modulated); then, with ``norm``, :func:`normalise_max_abs`. The
-    scalar kernel and the lane kernel both call this; ``pre`` (:func:`presynaptic`) is already filled."""
-    if FORM >= 4:
-        sweep_abcd(W, pre, out, r, w, FORM == 5, mod, z)
-    else:
-        y = _eq_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
-                       Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, z, mc)
-    if norm:
-        normalise_max_abs(W, z)
-    return y
+def _rule_step(form=None, update=None):
+    """The rule's step for one ``rule.form`` and ``rule.update`` known when the kernel is compiled, or, with
+    ``None``, read at run time (the lane kernel, compiled once for every spec; Python callers)."""
+    known = form is not None and update is not None
+    known_sync = update == UPDATE_SYNC
 
+    def rule_update(FORM, UPDATE, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, nxt, hist, sync_hist,
+                    r, w, y, mod, norm, z=0.0, mc=0):
+        """One step of the rule on every synapse, after the action: Eq. 1/2's look-ahead, then the ordered
+        sweep (``UPDATE`` async; returns the rule's state ``y`` after it) or the synchronous one (``Y``), or the
+        ABCD sweep (forms 4/5; ``mod``: reward-modulated); then, with ``norm``, :func:`normalise_max_abs`. The
+        scalar kernel, the lane kernel and the agent-step kernel all call this; ``pre`` (:func:`presynaptic`) is
+        already filled. Scratch rows come in three tuples: ``nxt = (pre_n, net_n, out_n)`` (Eq. 1/2's
+        look-ahead), ``hist = (Hpre, Hpost, Htheta, Hr)`` (Eq. 1's windows, :func:`push_history`) and
+        ``sync_hist = (Gpre, Gpost, Gtheta, X)`` (synchronous Eq. 1, :func:`sync_push_history`).
 
-@njit(cache=True, error_model="numpy")
-def _eq_update(FORM, SYNC, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, pre_n, net_n, out_n,
-               Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, r, w, y, z=0.0, mc=0):
-    """Eq. 1/2/3's step (see :func:`rule_update`)."""
-    if FORM != 3:
-        lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n, z, mc)
-    if SYNC:
-        if FORM == 3:
-            sync_eq3(W, Y, pre, out, r, w, RECUR, z)
-        elif FORM == 2:
-            sync_eq2(W, Y, pre_n, out_n, pre, out, r, w, RECUR, z)
+        In a kernel where ``FORM`` and ``UPDATE`` are compile-time constants (the scalar and agent-step
+        kernels' closures) numba builds this body for that form alone, every other branch pruned before it is
+        typed, and inlines it; elsewhere it branches at run time. Python 3.11 passes more than 30 positional
+        arguments as ``*args``, which numba cannot inline: hence the tuples.
+        """
+        F = form if known else FORM
+        SYNC = known_sync if known else UPDATE == UPDATE_SYNC
+        if F >= 4:
+            sweep_abcd(W, pre, out, r, w, F == 5, mod, z)
         else:
-            sync_push_history(Gpre, Gpost, Gtheta, Hr, pre, out, W, r, z)
-            sync_eq1(W, Y, X, pre_n, out_n, Gpre, Gpost, Gtheta, Hr, w, RECUR, z)
+            pre_n, net_n, out_n = nxt
+            if F != 3:
+                lookahead(W, un, d, ARGMAX, OUTPUT, PRE, net_n, out_n, pre_n, z, mc)
+            if SYNC:
+                if F == 3:
+                    sync_eq3(W, Y, pre, out, r, w, RECUR, z)
+                elif F == 2:
+                    sync_eq2(W, Y, pre_n, out_n, pre, out, r, w, RECUR, z)
+                else:
+                    Gpre, Gpost, Gtheta, X = sync_hist
+                    sync_push_history(Gpre, Gpost, Gtheta, hist[3], pre, out, W, r, z)
+                    sync_eq1(W, Y, X, pre_n, out_n, Gpre, Gpost, Gtheta, hist[3], w, RECUR, z)
+            elif F == 3:
+                y = sweep_eq3(W, rows, cols, pre, out, r, w, y, EACH, z)
+            elif F == 2:
+                y = sweep_eq2(W, rows, cols, pre_n, out_n, pre, out, r, w, y, EACH, z)
+            else:
+                Hpre, Hpost, Htheta, Hr = hist
+                push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, out, W, r, z)
+                y = sweep_eq1(W, rows, cols, pre_n, out_n, Hpre, Hpost, Htheta, Hr, w, y, EACH, z)
+        if norm:
+            normalise_max_abs(W, z)
         return y
-    if FORM == 3:
-        return sweep_eq3(W, rows, cols, pre, out, r, w, y, EACH, z)
-    if FORM == 2:
-        return sweep_eq2(W, rows, cols, pre_n, out_n, pre, out, r, w, y, EACH, z)
-    push_history(Hpre, Hpost, Htheta, Hr, rows, cols, pre, out, W, r, z)
-    return sweep_eq1(W, rows, cols, pre_n, out_n, Hpre, Hpost, Htheta, Hr, w, y, EACH, z)
+
+    return rule_update
+
+
+rule_update = _rule_step()
+
+
+@overload(rule_update, prefer_literal=True, inline="always")
+def _rule_update(FORM, UPDATE, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, nxt, hist, sync_hist, r, w,
+                 y, mod, norm, z=0.0, mc=0):
+    lit = lambda t: t.literal_value if isinstance(t, types.IntegerLiteral) else None  # noqa: E731
+    return _rule_step(lit(FORM), lit(UPDATE))

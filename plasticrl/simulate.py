@@ -132,6 +132,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
     Gpost = np.zeros(ms * n_out)
     Gtheta = np.zeros(ms * n_out * n_in)
     X = np.zeros(n_in if SYNC and FORM == 1 else 0)
+    nxt, hist, sync_hist = (pre_n, net_n, out_n), (Hpre, Hpost, Htheta, Hr), (Gpre, Gpost, Gtheta, X)
     rng = np.empty(1, dtype=np.uint64)
     rng[0] = seed
     levels = task.levels
@@ -177,9 +178,8 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
             presynaptic(u, out, d, PRE, pre)
             if RESET == RESET_STEP:
                 y = 0.0
-            y = rule_update(FORM, SYNC, RECUR, RESET == RESET_SYNAPSE, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre,
-                            out, pre_n, net_n, out_n, Hpre, Hpost, Htheta, Hr, Gpre, Gpost, Gtheta, X, rs, w, y,
-                            rule.modulated, rule.normalise)
+            y = rule_update(FORM, UPDATE, RECUR, RESET == RESET_SYNAPSE, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre,
+                            out, nxt, hist, sync_hist, rs, w, y, rule.modulated, rule.normalise)
             if done or t >= max_steps:
                 break
             for k in range(n_in):

@@ -26,7 +26,7 @@ themselves (gymnasium observes cos/sin pairs). Goal: ``-cos(theta1) - cos(theta1
 import numpy as np
 from numba import njit
 
-from ..simd.generic import anyof, cos, fabs, floor, ld, niter, not_, sincos, st, where
+from ..simd.generic import anyof, cos, fabs, floor, ld, niter, not_, per_step, sincos, st, where
 
 STATE_NAMES = ("theta1", "theta2", "dtheta1", "dtheta2")
 PARAM_NAMES = (
@@ -103,7 +103,7 @@ def _clip(x, m):
     return where(x > m, m, where(x < -m, -m, x))
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def step(state, action, params, z=0.0, mc=0):
     """Advance one decision; returns ``(reward, terminal)``. Generic (:mod:`plasticrl.simd.generic`); the
     integrator switches are selects, so lanes on different readings step together."""

@@ -15,9 +15,10 @@ the failing one included, pays +1 (gymnasium's convention), so the return is the
 success is the trial loop's cap of 100,000 steps.
 """
 
+
 from numba import njit
 
-from ..simd.generic import anyof, floor, ld, niter, sincos, st, where
+from ..simd.generic import anyof, floor, ld, niter, per_step, sincos, st, where
 
 STATE_NAMES = ("x", "x_dot", "theta", "theta_dot")
 PARAM_NAMES = (
@@ -61,7 +62,7 @@ def _accel(theta, theta_dot, force, params, z=0.0, mc=0):
     return xacc, thetaacc
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def step(state, action, params, z=0.0, mc=0):
     """Advance one decision; returns ``(reward, terminal)``. Generic (:mod:`plasticrl.simd.generic`); the
     integrator switch is a select."""

@@ -14,7 +14,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from ..simd import vsplat, vstore, vwhere, vzero
-from ..simd.generic import ld, st
+from ..simd.generic import ld, per_step, st
 from . import acrobot, cart_pole, mountain_car
 from .family import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, FamilyHandle, FamilyType
 
@@ -48,7 +48,7 @@ def _builtin_reset(family, state, params):
         raise ValueError("unknown task family")
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def _builtin_step(family, state, action, params, z=0.0, mc=0):
     if family == MOUNTAIN_CAR:
         return mountain_car.step(state, action, params, z, mc)
@@ -59,7 +59,7 @@ def _builtin_step(family, state, action, params, z=0.0, mc=0):
     return cart_pole.step(state, action, params, z, mc)
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def observe(state, obs_idx, center, half, out, z=0.0):
     """Write the observed state variables, as ``(s - center) / half``, into ``out[:len(obs_idx)]``."""
     for k in range(obs_idx.shape[0]):
@@ -93,25 +93,43 @@ def env_observe(family, state, obs_idx, center, half, out, z=0.0, mc=0):
         out[k] = (fn(state, i, z, mc) - center[i]) / half[i]
 
 
-@overload(env_reset)
-def _env_reset(family, state, params):
+_BUILTIN = {MOUNTAIN_CAR: mountain_car, ACROBOT: acrobot, CART_POLE: cart_pole}
+# These overloads are not inline="always" (numba's typed inlining): with it, the lane kernel's episodes stopped
+# being reset (returns -1000, -1001, -1002 where the scalar kernel had -1000 three times; tests/test_lanes.py).
+# Their bodies are one call, which LLVM inlines; the family's step itself is per_step.
+
+
+def _module_of(family):
+    """The family's module where numba knows it at compile time (an outside family's handle, or a built-in
+    family's id as a constant of the kernel's closure), else None (a run-time id: the lane kernel's)."""
     if isinstance(family, FamilyType):
-        reset = family.module.reset
+        return family.module
+    if isinstance(family, types.IntegerLiteral):
+        return _BUILTIN.get(family.literal_value)
+    return None
+
+
+@overload(env_reset, prefer_literal=True)
+def _env_reset(family, state, params):
+    module = _module_of(family)
+    if module is not None:
+        reset = module.reset
         return lambda family, state, params: reset(state, params)
     if isinstance(family, types.Integer):
         return lambda family, state, params: _builtin_reset(family, state, params)
 
 
-@overload(env_step)
+@overload(env_step, prefer_literal=True)
 def _env_step(family, state, action, params, z=0.0, mc=0):
-    if isinstance(family, FamilyType):
-        step = family.module.step
+    module = _module_of(family)
+    if module is not None:
+        step = module.step
         return lambda family, state, action, params, z=0.0, mc=0: step(state, action, params, z, mc)
     if isinstance(family, types.Integer):
         return lambda family, state, action, params, z=0.0, mc=0: _builtin_step(family, state, action, params, z, mc)
 
 
-@overload(env_observe)
+@overload(env_observe, prefer_literal=True)
 def _env_observe(family, state, obs_idx, center, half, out, z=0.0, mc=0):
     fn = getattr(family.module, "observable", None) if isinstance(family, FamilyType) else None
     if fn is not None:

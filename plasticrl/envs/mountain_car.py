@@ -13,9 +13,10 @@ non-stationary task), reaching the goal with ``|v| > velocity_threshold`` pays `
 (-100) instead of 0; the episode ends either way.
 """
 
+
 from numba import njit
 
-from ..simd.generic import cos, fabs, ld, not_, st, where
+from ..simd.generic import cos, fabs, ld, not_, per_step, st, where
 
 STATE_NAMES = ("position", "velocity")
 PARAM_NAMES = (
@@ -43,7 +44,7 @@ def reset(state, params):
     state[1] = params[START_V]
 
 
-@njit(cache=True, error_model="numpy")
+@per_step
 def step(state, action, params, z=0.0, mc=0):
     """Advance one decision; returns ``(reward, terminal)``. Generic (:mod:`plasticrl.simd.generic`): a
     float state row and action, or lane vectors (``z`` the width witness, ``mc`` the lanes' math)."""

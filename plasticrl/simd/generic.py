@@ -24,9 +24,16 @@ from numba.extending import overload
 from .math import vcos, vsincos, vtanh
 from .types import LaneMask, LaneVec, vabs, vany, vfloor, vload, vsplat, vstore, vwhere
 
-__all__ = ["anyof", "cos", "fabs", "floor", "ld", "niter", "not_", "sincos", "splat", "st", "tanh", "where"]
+__all__ = ["anyof", "cos", "fabs", "floor", "ld", "niter", "not_", "per_step", "sincos", "splat", "st", "tanh", "where"]
 
 _NJ = dict(error_model="numpy")
+
+#: The decorator of every function a trial kernel calls at each step (the envs' steps, the policy, the rule's
+#: sweeps): inlined into the calling kernel in numba's IR, so that no step pays a call and the kernel's
+#: compile-time switches reach every branch. LLVM's own inliner gave up on the larger ones (the rule's dispatch
+#: over five forms): called, they ran mountain car's Eq. 3 trial at 0.3x of the inlined code
+#: (docs/results/bench/inline.md). Called from Python, such a function compiles and caches as any other.
+per_step = njit(inline="always", cache=True, **_NJ)
 
 
 def ld(A, i, z):

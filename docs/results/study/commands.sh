@@ -56,3 +56,10 @@ $PL +experiment=study task=mountain_car +reading=input_expected seed=0 threads=1
 $PL +experiment=study task=mountain_car +reading=input_expected seed=1 threads=1
 $PL +experiment=study task=mountain_car +reading=input_expected seed=2 threads=1
 $PL +experiment=study task=cart_pole +reading=default seed=2 threads=1    # in cells.csv as input_major
+# 9. session 8 (issue 20): the machine was new (session 7's checkpoints were gone), so these ran from the start:
+#    two queues, each cell in turn, nice 19, one thread (the previous kernels); then
+#    python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
+$PL +experiment=study task=cart_pole +reading=onehot3 seed=2 threads=1
+$PL +experiment=study task=acrobot +reading=input_expected seed=0 threads=1
+$PL +experiment=study task=acrobot +reading=input_expected seed=1 threads=1
+$PL +experiment=study task=acrobot +reading=input_expected seed=2 threads=1

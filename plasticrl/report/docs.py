@@ -140,6 +140,21 @@ def _table2_study(results: Path) -> str:
     return to_markdown(pd.DataFrame(rows))
 
 
+def _cost(results: Path) -> str:
+    """The measured cost of the study's paper-scale cells: training wall time per cell (one thread, niced, on the
+    shared 2-core machine; each cell's own ``evolution.parquet``), per task and reading."""
+    cells = study_cells(results)
+    cells = cells[cells["scale"] == "paper"]
+    order = {t: i for i, t in enumerate(paper.TASKS)}
+    rows = []
+    for (task, reading), g in sorted(cells.groupby(["task", "reading"]), key=lambda kv: (order.get(kv[0][0], 9), kv[0][1])):
+        w = g["wall_s"]
+        rows.append({"task": paper.task_label(task), "reading": reading, "cells": len(g),
+                     "training wall per cell, s: median [min, max]": format_spread(w.median(), w.min(), w.max(), len(g)),
+                     "total, h": f"{w.sum() / 3600:.2f}"})
+    return to_markdown(pd.DataFrame(rows))
+
+
 GENERATORS = {
     "study/table2": _table2_study,
     "sarsa/index": _sarsa_index,
@@ -148,6 +163,7 @@ GENERATORS = {
     "study/choice": _choice,
     "study/cells": _cells_listing,
     "sync/study": _sync_table,
+    "study/cost": _cost,
     **families.GENERATED,
 }
 

@@ -63,3 +63,14 @@ $PL +experiment=study task=cart_pole +reading=onehot3 seed=2 threads=1
 $PL +experiment=study task=acrobot +reading=input_expected seed=0 threads=1
 $PL +experiment=study task=acrobot +reading=input_expected seed=1 threads=1
 $PL +experiment=study task=acrobot +reading=input_expected seed=2 threads=1
+#    then (cart pole finished; the NS cells unfinished at the session's end: each NS cell's checkpoint (a few KB: the optimiser's
+#    state and the tables so far, numbers and JSON only) is committed under docs/results/study/inflight/<task>/<reading>/s<seed>/
+#    so that a later session on a new machine resumes it instead of starting over):
+#      mkdir -p outputs/study/<task>/<reading>/s<seed> && cp docs/results/study/inflight/<task>/<reading>/s<seed>/checkpoint.npz "$_"
+#      $PL +experiment=study task=<task> +reading=<reading> seed=<seed> threads=1
+#    (a checkpoint of other training settings is refused, not resumed)
+$PL +experiment=study task=cart_pole +reading=input_expected seed=0 threads=1   # finished (seeds 0-2, on the current kernels)
+$PL +experiment=study task=cart_pole +reading=input_expected seed=1 threads=1
+$PL +experiment=study task=cart_pole +reading=input_expected seed=2 threads=1
+$PL +experiment=study task=ns_mountain_car +reading=output_major seed=0 threads=1
+$PL +experiment=study task=ns_mountain_car +reading=default seed=0 threads=1   # in cells.csv as input_major

@@ -63,7 +63,7 @@ $PL +experiment=study task=cart_pole +reading=onehot3 seed=2 threads=1
 $PL +experiment=study task=acrobot +reading=input_expected seed=0 threads=1
 $PL +experiment=study task=acrobot +reading=input_expected seed=1 threads=1
 $PL +experiment=study task=acrobot +reading=input_expected seed=2 threads=1
-#    then (cart pole finished; the NS cells unfinished at the session's end: each NS cell's checkpoint (a few KB: the optimiser's
+#    then (cart pole finished; the NS cells unfinished at the session's end: each NS cell's checkpoint (100-200 KB: the optimiser's
 #    state and the tables so far, numbers and JSON only) is committed under docs/results/study/inflight/<task>/<reading>/s<seed>/
 #    so that a later session on a new machine resumes it instead of starting over):
 #      mkdir -p outputs/study/<task>/<reading>/s<seed> && cp docs/results/study/inflight/<task>/<reading>/s<seed>/checkpoint.npz "$_"

@@ -464,7 +464,7 @@ def normalise_max_abs(W, z=0.0):
 
 def _rule_step(form=None, update=None):
     """The rule's step for one ``rule.form`` and ``rule.update`` known when the kernel is compiled, or, with
-    ``None``, read at run time (the lane kernel, compiled once for every spec; Python callers)."""
+    ``None``, read at run time (the lane kernel, compiled once for every spec)."""
     known = form is not None and update is not None
     known_sync = update == UPDATE_SYNC
 

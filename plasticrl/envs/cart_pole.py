@@ -15,7 +15,6 @@ the failing one included, pays +1 (gymnasium's convention), so the return is the
 success is the trial loop's cap of 100,000 steps.
 """
 
-
 from numba import njit
 
 from ..simd.generic import anyof, floor, ld, niter, per_step, sincos, st, where

@@ -316,7 +316,7 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     the package is an argument type of its own, so the lane machine is compiled (and cached) once more for it.
     """
     FAMILY = spec.family
-    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:])
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
     vals = (FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE)
     if FORM not in (1, 2, 3, 4, 5):
         raise ValueError(f"the lanes kernel runs rule forms 1 to 5, got form {FORM}")

@@ -75,16 +75,20 @@ class KernelSpec(NamedTuple):
     rule_reset: int
     output: int
     update: int = UPDATE_ASYNC  # rule.update: async (the paper's) | sync (z^-n; plasticrl.rule.sync_eq3)
+    # (observed variables, actions): the scalar kernel's loop lengths as constants (about 10% of a mountain-car
+    # trial: docs/results/bench/inline.md); the lane kernel takes them from the task at run time
+    shape: tuple = ()
 
     @classmethod
     def of(cls, task: Task, rule: RuleSettings) -> "KernelSpec":
         return cls(task.params.family, int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
-                   RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update])
+                   RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update],
+                   (int(task.obs_dim), int(task.n_actions)))
 
 
 @njit(inline="always", error_model="numpy")
-def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_episodes, seed, script, n_script, returns,
-           steps, final, log, n_log):
+def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rule, w, n_episodes, seed, script, n_script,
+           returns, steps, final, log, n_log):
     """One RL trial; writes ``returns[e]``, ``steps[e]`` per episode and the final policy weights ``final``.
 
     Ties. At the ``q``-th tie of the trial (``n`` outputs share the largest value) the choice among
@@ -101,12 +105,17 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, w, n_ep
 
     Inlined into each specialised population kernel, where the upper-case switches are constants.
     """
-    n_out = task.n_actions
-    obs_idx, obs_center, obs_half = task.obs_idx, task.obs_center, task.obs_half
-    rows, cols = rule.rows, rule.cols
-    d = obs_idx.shape[0]
+    n_out, d = N_OUT, D
     n_in = d + 1 + n_out
-    n_syn = rows.shape[0]
+    n_syn = n_out * n_in
+    obs_center, obs_half = task.obs_center, task.obs_half
+    # local copies of constant length: every loop over inputs, outputs and synapses has a compile-time trip count
+    obs_idx = np.empty(d, dtype=np.int64)
+    obs_idx[:] = task.obs_idx
+    rows = np.empty(n_syn, dtype=np.int64)
+    cols = np.empty(n_syn, dtype=np.int64)
+    rows[:] = rule.rows
+    cols[:] = rule.cols
     W = np.full(n_out * n_in, rule.init_weight)  # flat: W[j * n_in + k]
     state = np.zeros(MAX_STATE)
     u = np.zeros(n_in)  # [obs_t, 1, o_{t-1}]
@@ -205,13 +214,18 @@ def population_kernel(spec: KernelSpec):
     jobs (threads, Ray tasks) gives the same numbers as one call.
     """
     FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
-    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:])
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
+    if len(spec.shape) != 2:
+        raise ValueError(f"the scalar kernel needs KernelSpec.shape = (observed variables, actions), got {spec.shape!r}")
+    D, N_OUT = (int(v) for v in spec.shape)
 
     @njit(parallel=True, cache=True, error_model="numpy")
     def run_jobs(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
                  final, logs, n_logs):
+        if task.n_actions != N_OUT or task.obs_idx.shape[0] != D or rule.rows.shape[0] != N_OUT * (D + 1 + N_OUT):
+            raise ValueError("the task's shape differs from the kernel's (KernelSpec.shape)")
         for j in prange(job_row.shape[0]):
-            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, task, rule, W_rules[job_row[j]], n_episodes,
+            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rule, W_rules[job_row[j]], n_episodes,
                    stream_seed(seed, job_rule[j], job_trial[j]), scripts[j], n_scripts[j], returns[j], steps[j], final[j],
                    logs[j], n_logs[j:j + 1])
 

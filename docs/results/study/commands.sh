@@ -74,3 +74,9 @@ $PL +experiment=study task=cart_pole +reading=input_expected seed=1 threads=1
 $PL +experiment=study task=cart_pole +reading=input_expected seed=2 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=output_major seed=0 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=default seed=0 threads=1   # in cells.csv as input_major
+# 10. session 10 (issue 20): the machine was new; both NS cells resumed from their committed in-flight checkpoints
+#     (docs/results/study/inflight/, copied into outputs/study/<task>/<reading>/s<seed>/ first), two queues of one
+#     thread each, nice 19, run from a git worktree of the session's first commit (/work/runs/queue.sh); then
+#     python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
+$PL +experiment=study task=ns_mountain_car +reading=default seed=0 threads=1   # resumed at trial 8, gen 8; in cells.csv as input_major
+$PL +experiment=study task=ns_mountain_car +reading=output_major seed=0 threads=1   # resumed at trial 4, gen 80

@@ -80,3 +80,5 @@ $PL +experiment=study task=ns_mountain_car +reading=default seed=0 threads=1   #
 #     python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
 $PL +experiment=study task=ns_mountain_car +reading=default seed=0 threads=1   # resumed at trial 8, gen 8; in cells.csv as input_major
 $PL +experiment=study task=ns_mountain_car +reading=output_major seed=0 threads=1   # resumed at trial 4, gen 80
+#     Figure 2A (and Figure 1) from each finished NS cell's own rules, copied to docs/results/study/figures/:
+#     python -m plasticrl.report outputs/study/ns_mountain_car/<reading>/s0   (writes figure2a.png, figure1.png there)

@@ -132,23 +132,28 @@ def _take_job(FORM, RESET, l, counter, F, I, U, st, rng, task, rule, W_rules, jo
     return True
 
 
-@njit(**_NJ)
-def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns,
-                 steps, final, logs, n_logs, counter):
+@njit(inline="always", **_NJ)
+def _lane_worker(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, FAST, D, N_OUT, z, task, rule, W_rules, job_row,
+                 job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps, final, logs, n_logs, counter):
     """One thread's lane machine: ``L`` trials in lockstep (``z``'s width), refilled from the shared job
-    counter until it runs dry. ``sw``: (form, argmax, pre_mode, rule_reset, output, update, fast). Every
-    equation is the scalar kernel's own generic source, called on lane rows."""
-    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, FAST = sw
+    counter until it runs dry. Every equation is the scalar kernel's own generic source, called on lane rows.
+
+    Inlined into each specialised entry (:func:`_lanes_entry`), where the upper-case switches, the family and
+    the shape (``D`` observed variables, ``N_OUT`` actions) are constants, as in the scalar kernel's
+    ``_trial``: the rule's and the env's dispatch build the one form and family of the spec."""
     SYNC = UPDATE != UPDATE_ASYNC
     RECUR = RESET != RESET_SYNAPSE and RESET != RESET_STEP
     EACH = RESET == RESET_SYNAPSE
     L = width_of(z)
-    n_out = task.n_actions
-    family, levels = task.family, task.levels
-    rows, cols = rule.rows, rule.cols
-    d = task.obs_idx.shape[0]
+    n_out, d = N_OUT, D
+    family, levels = FAMILY, task.levels
     n_in = d + 1 + n_out
-    n_syn = rows.shape[0]
+    n_syn = n_out * n_in
+    # local copies of constant length, as in the scalar kernel
+    rows = np.empty(n_syn, dtype=np.int64)
+    cols = np.empty(n_syn, dtype=np.int64)
+    rows[:] = rule.rows
+    cols[:] = rule.cols
     m = rule.window if FORM == 1 else 1
     max_steps, reward_scale = task.max_steps, task.reward_scale
 
@@ -268,16 +273,26 @@ def _lane_worker(sw, z, task, rule, W_rules, job_row, job_rule, job_trial, n_epi
 
 
 @lru_cache(maxsize=None)
-def _lanes_entry(L: int, FAST: int, R: int):
-    """The parallel entry of width ``L`` (compiled once per width and mode, cached on disk; the closure
-    captures only ints). The spec's switches arrive as a runtime tuple ``sw``, so every spec shares
-    this one compiled kernel: compiling the lane machine once per spec would cost a full LLVM
-    optimisation of it for each (about 10 s), for branches that are never mispredicted."""
+def _lanes_entry(L: int, FAST: int, R: int, spec):
+    """The parallel entry of width ``L`` for one ``spec``, compiled once per spec, width and mode and cached on
+    disk, as the scalar kernel is once per spec. The closure captures ints (and an outside family's handle).
+
+    Specialised, the lane machine builds the spec's one rule form and task family. With the switches at run
+    time, one compilation for every spec, mountain car's Eq. 3 population ran at 0.55-0.75x (exact) and
+    0.4-0.5x (fast) of this (``benchmarks/ab_lanes.py``, docs/results/bench/inline.md); the cold compile of
+    one spec takes about half as long as the all-forms machine's."""
     NW = max(1, int(numba.config.NUMBA_NUM_THREADS))  # workers; those past the running threads find no job left
+    FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
+    if len(spec.shape) != 2:
+        raise ValueError(f"the lanes kernel needs KernelSpec.shape = (observed variables, actions), got {spec.shape!r}")
+    D, N_OUT = (int(v) for v in spec.shape)
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def run(sw, task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
+    def run(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
             final, logs, n_logs):
+        if task.n_actions != N_OUT or task.obs_idx.shape[0] != D or rule.rows.shape[0] != N_OUT * (D + 1 + N_OUT):
+            raise ValueError("the task's shape differs from the kernel's (KernelSpec.shape)")
         J = job_row.shape[0]
         if J == 0:
             return
@@ -288,10 +303,10 @@ def _lanes_entry(L: int, FAST: int, R: int):
                 n_logs[j] = 0
             return
         counter = np.zeros(1, dtype=np.int64)
-        swf = (sw[0], sw[1], sw[2], sw[3], sw[4], sw[5], FAST)  # form, argmax, pre, reset, output, update
         for w in prange(min(NW, J)):
-            _lane_worker(swf, vzero(L, R), task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts,
-                         n_scripts, returns, steps, final, logs, n_logs, counter)
+            _lane_worker(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, FAST, D, N_OUT, vzero(L, R), task, rule,
+                         W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
+                         final, logs, n_logs, counter)
 
     return run
 
@@ -309,11 +324,11 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     deterministic, not identical to the scalar kernel (``docs/lanes.md``). ``register``: doubles per
     SIMD register chunk (4 = ymm, measured faster here than 8 = zmm).
 
-    The numba kernel behind it (``kernel.numba``; the lane machine is ``plasticrl.lanes._lane_worker``,
-    for ``inspect_asm``) is compiled once per ``(lanes, fast, register)``, cached on disk, and shared by
-    all specs, whose switches it takes as a runtime tuple; ``kernel`` itself is a thin Python function. The
-    paper's three families share that compilation (``task.family`` is a runtime int); a family from outside
-    the package is an argument type of its own, so the lane machine is compiled (and cached) once more for it.
+    The numba kernel behind it (``kernel.numba``, for ``inspect_asm``; the lane machine
+    ``plasticrl.lanes._lane_worker`` is inlined into it) is compiled once per spec and ``(lanes, fast,
+    register)`` and cached on disk, the spec's switches, family and shape its constants, as in
+    :func:`plasticrl.simulate.population_kernel`; ``kernel`` itself is a thin Python function. A family from
+    outside the package is a handle of its own type, compiled the same way.
     """
     FAMILY = spec.family
     FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
@@ -328,12 +343,11 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     R = int(register)
     if R < 1:
         raise ValueError(f"register must be >= 1 doubles, got {register}")
-    entry = _lanes_entry(L, 1 if fast else 0, R)
-    sw = (FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE)
+    entry = _lanes_entry(L, 1 if fast else 0, R, spec)
 
     def run_jobs(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
                  final, logs, n_logs):
-        entry(sw, task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
+        entry(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
               final, logs, n_logs)
 
     run_jobs.numba = entry

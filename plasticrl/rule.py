@@ -464,7 +464,7 @@ def normalise_max_abs(W, z=0.0):
 
 def _rule_step(form=None, update=None):
     """The rule's step for one ``rule.form`` and ``rule.update`` known when the kernel is compiled, or, with
-    ``None``, read at run time (the lane kernel, compiled once for every spec)."""
+    ``None``, read at run time (a caller whose switches are not constants)."""
     known = form is not None and update is not None
     known_sync = update == UPDATE_SYNC
 
@@ -478,7 +478,7 @@ def _rule_step(form=None, update=None):
         look-ahead), ``hist = (Hpre, Hpost, Htheta, Hr)`` (Eq. 1's windows, :func:`push_history`) and
         ``sync_hist = (Gpre, Gpost, Gtheta, X)`` (synchronous Eq. 1, :func:`sync_push_history`).
 
-        In a kernel where ``FORM`` and ``UPDATE`` are compile-time constants (the scalar and agent-step
+        In a kernel where ``FORM`` and ``UPDATE`` are compile-time constants (the scalar, lane and agent-step
         kernels' closures) numba builds this body for that form alone, every other branch pruned before it is
         typed, and inlines it; elsewhere it branches at run time. Python 3.11 passes more than 30 positional
         arguments as ``*args``, which numba cannot inline: hence the tuples.

@@ -75,8 +75,8 @@ class KernelSpec(NamedTuple):
     rule_reset: int
     output: int
     update: int = UPDATE_ASYNC  # rule.update: async (the paper's) | sync (z^-n; plasticrl.rule.sync_eq3)
-    # (observed variables, actions): the scalar kernel's loop lengths as constants (about 10% of a mountain-car
-    # trial: docs/results/bench/inline.md); the lane kernel takes them from the task at run time
+    # (observed variables, actions): the kernels' loop lengths as constants (about 15% of a mountain-car
+    # trial on the scalar kernel: docs/results/bench/inline.md)
     shape: tuple = ()
 
     @classmethod

@@ -1,8 +1,7 @@
 """The ABCD rules (issue 22: rule=abcd, abcd_mod, abcd_synapse) against the plain-Python reference and closed
 forms, on both kernels (scalar and lanes); their genome's length through the optimisers, rule files and the API.
 
-Compile budget: one scalar compile per KernelSpec (forms 4 and 5 under two readings); the lanes kernel is
-shared by every spec.
+Compile budget: one scalar and one lanes compile per KernelSpec (forms 4 and 5 under two readings).
 """
 
 import json

@@ -2,9 +2,9 @@
 rule form and KernelSpec switch; refills, masks, scripts, tie logs, threads; lanes_fast's determinism and
 the error of its transcendentals.
 
-Compile budget: each KernelSpec is one scalar compile, so the grid below covers every switch value at
-least once with four specs (the task readings within a spec cost no compile); the lanes kernel compiles
-once per (width, mode) whatever the spec.
+Compile budget: each KernelSpec (its switches, family and shape) is one scalar compile and one lanes
+compile per (width, mode), so the grid below covers every switch value at least once with few specs; the task
+readings of one family and shape within a spec (schedules, physics) cost no compile.
 """
 
 import numba

@@ -82,3 +82,12 @@ $PL +experiment=study task=ns_mountain_car +reading=default seed=0 threads=1   #
 $PL +experiment=study task=ns_mountain_car +reading=output_major seed=0 threads=1   # resumed at trial 4, gen 80
 #     Figure 2A (and Figure 1) from each finished NS cell's own rules, copied to docs/results/study/figures/:
 #     python -m plasticrl.report outputs/study/ns_mountain_car/<reading>/s0   (writes figure2a.png, figure1.png there)
+#     (both s0 cells finished, so their in-flight checkpoints were removed from docs/results/study/inflight/ in session 11;
+#     a run from scratch gives the same tables as the resumed one)
+# 11. session 11 (issue 20): a new machine; the s1 and s2 NS cells started from scratch (the s1 checkpoints of session 10
+#     were not committed and were lost), two queues of one thread each, nice 19, from a git worktree of d34e442
+#     (/work/runs/queue.sh: queue D = default s1 then s2; queue F = output_major s1 then s2)
+$PL +experiment=study task=ns_mountain_car +reading=default seed=1 threads=1
+$PL +experiment=study task=ns_mountain_car +reading=output_major seed=1 threads=1
+$PL +experiment=study task=ns_mountain_car +reading=default seed=2 threads=1
+$PL +experiment=study task=ns_mountain_car +reading=output_major seed=2 threads=1

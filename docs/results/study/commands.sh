@@ -91,3 +91,6 @@ $PL +experiment=study task=ns_mountain_car +reading=default seed=1 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=output_major seed=1 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=default seed=2 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=output_major seed=2 threads=1
+#     then python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
+#     and Figure 2A / Figure 1 of each finished s1 cell, copied to docs/results/study/figures/*_s1.png:
+#     python -m plasticrl.report outputs/study/ns_mountain_car/<reading>/s1

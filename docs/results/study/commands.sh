@@ -94,3 +94,7 @@ $PL +experiment=study task=ns_mountain_car +reading=output_major seed=2 threads=
 #     then python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
 #     and Figure 2A / Figure 1 of each finished s1 cell, copied to docs/results/study/figures/*_s1.png:
 #     python -m plasticrl.report outputs/study/ns_mountain_car/<reading>/s1
+#     seed 2 likewise (Figure 2A / Figure 1 as docs/results/study/figures/*_s2.png); then the single-protocol candidate
+#     on NS, two queues (D2, F2), carried over as checkpoints if unfinished at the session's end:
+$PL +experiment=study task=ns_mountain_car +reading=input_expected seed=0 threads=1
+$PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 threads=1

@@ -93,13 +93,15 @@ def test_the_configured_default_and_profiles_are_the_studys_choice():
 
     from plasticrl.config import compose
 
-    cells = docs.criterion_cells(pd.read_csv(ROOT / "docs" / "results" / "study" / "cells.csv"))
-    default, _, profile = study.choose(cells, min_seeds=cells["seed"].nunique())
-    assert default == study.DEFAULT_READING
+    cells = pd.read_csv(ROOT / "docs" / "results" / "study" / "cells.csv")
+    crit = docs.criterion_cells(cells)
+    assert study.choose(crit, min_seeds=crit["seed"].nunique())[0] == study.DEFAULT_READING
+    default, profile = docs.study_choice(cells)
     for task in ("mountain_car", "acrobot"):
         bare = OmegaConf.to_container(compose([f"task={task}"]))
         chosen = OmegaConf.to_container(compose([f"task={task}", f"+reading={default}"]))
         assert bare == chosen, f"the default config is not the reading {default!r}"
+    for task in ("mountain_car", "acrobot", "cart_pole", "ns_mountain_car"):  # every task measured at the paper's scale
         configured = compose([f"task={task}"]).reproduction.profile or default
         assert configured == profile[paper_label(task)], task
 

@@ -52,6 +52,20 @@ def criterion_cells(cells: pd.DataFrame) -> pd.DataFrame:
     return paper_scale[paper_scale["seed"].isin((seeds or set()) & CHOICE_SEEDS)]
 
 
+def study_choice(cells: pd.DataFrame) -> tuple[str, dict[str, str]]:
+    """The uniform default (by the criterion over :func:`criterion_cells`) and each Table 2 column's profile,
+    its closest reading: on the criterion's tasks from the criterion's cells, elsewhere (reduced budgets, tasks
+    outside the criterion) from all of that column's cells. Keyed by column name (``paper.task_label`` at the
+    paper's scale, with the budget appended otherwise)."""
+    from .study import choose
+
+    crit = criterion_cells(cells)
+    default, _, profile = choose(crit, min_seeds=crit["seed"].nunique())
+    judged = cells.index.isin(crit.index) | ((cells["scale"] == "paper") & cells["task"].isin(set(crit["task"])))
+    profile.update(choose(cells[~judged], min_seeds=1)[2])
+    return default or study.DEFAULT_READING, profile
+
+
 def _choice(results: Path) -> str:
     cells = criterion_cells(study_cells(results))
     seeds = sorted(set(cells["seed"]))
@@ -119,14 +133,8 @@ def _sarsa_index(results: Path) -> str:
 def _table2_study(results: Path) -> str:
     """Table 2's evolved cells as the study measured them: the uniform default (by the criterion) and each
     task's profile (its closest reading), median [min, max] over seeds, beside the paper's."""
-    from .study import choose
-
     cells = study_cells(results)
-    crit = criterion_cells(cells)
-    default, _, profile = choose(crit, min_seeds=crit["seed"].nunique())
-    default = default or study.DEFAULT_READING
-    judged = cells.index.isin(crit.index) | ((cells["scale"] == "paper") & cells["task"].isin(set(crit["task"])))
-    profile.update(choose(cells[~judged], min_seeds=1)[2])  # the other columns: reduced budgets, tasks outside the criterion
+    default, profile = study_choice(cells)
     t = readings_table(cells)
     rows = []
     for column, g in t.groupby("column", sort=False):

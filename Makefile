@@ -19,11 +19,12 @@ $(STAMP): pyproject.toml
 run: install
 	$(CLI) task=mountain_car evolution.trials=2 evolution.generations=20 evaluation.trials=4 evaluation.episodes=200
 
+# The tests run on every core (pytest-xdist), one test file per worker so that a file's tests share their compiled kernels.
 test: install
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadfile
 
 test-slow: install
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -n auto --dist loadfile -m slow
 
 bench: install
 	$(PY) benchmarks/run.py

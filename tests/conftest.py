@@ -14,6 +14,13 @@ ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("mountain_car", "mountain_car_vp", "ns_mountain_car", "acrobot", "cart_pole")
 
 
+def some_slow(cases, fast):
+    """A parametrize grid with the cases at the indices in ``fast`` in the default suite and the rest behind
+    ``-m slow`` (``make test-slow``): the default suite keeps one case per kernel path, the slow tier the whole grid."""
+    return [c if i in fast else pytest.param(*(c if isinstance(c, tuple) else (c,)), marks=pytest.mark.slow)
+            for i, c in enumerate(cases)]
+
+
 def compose_cfg(*overrides: str):
     return compose(overrides)
 

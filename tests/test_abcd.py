@@ -16,7 +16,7 @@ from plasticrl.reference import _abcd_change, reference_trial
 from plasticrl.rule import RuleSettings
 from plasticrl.simulate import Simulator, population_kernel
 
-from .conftest import compose_cfg
+from .conftest import compose_cfg, some_slow
 
 ABCD = RuleSettings(form=4, normalise="max_abs", output="winner")
 MOD = RuleSettings(form=4, modulation="reward", normalise="max_abs", output="winner")
@@ -37,7 +37,7 @@ def _weights(sim: Simulator, seed: int, n: int = 1) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-1, 1, (n, sim.n_weights))
 
 
-@pytest.mark.parametrize("name, rule, episodes", CASES)
+@pytest.mark.parametrize("name, rule, episodes", some_slow(CASES, fast=(0, 5)))  # the rest: -m slow
 def test_abcd_kernels_match_the_reference(name, rule, episodes):
     """Scalar and lanes kernels against :func:`reference_abcd_trial`: steps and returns exactly, weights to 1e-9
     (the reference's matrix products sum in another order); lanes byte-identical to scalar."""

@@ -13,7 +13,7 @@ from plasticrl.paper import TABLE4
 from plasticrl.rule import RuleSettings, rule_size
 from plasticrl.simulate import Simulator
 
-from .conftest import make_task
+from .conftest import make_task, some_slow
 
 GRID = [  # task, observability, rule settings: every task, form, output layer, both observabilities
     ("mountain_car", "partial", RuleSettings()),
@@ -33,7 +33,7 @@ def _rules(rule, task_name, n=4):
     return W
 
 
-@pytest.mark.parametrize("name, obs, rule", GRID)
+@pytest.mark.parametrize("name, obs, rule", some_slow(GRID, fast=(0, 5)))  # the rest: -m slow
 def test_memo_gives_the_same_tables_as_simulating_every_trial(name, obs, rule):
     task = make_task(name, obs, "task.max_steps=300")
     W = _rules(rule, name)

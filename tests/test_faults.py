@@ -15,7 +15,7 @@ import pytest
 from plasticrl.io import load_checkpoint
 from plasticrl.lock import LOCK, LockError, acquire, check_free, release
 
-from .conftest import CLI, plasticrl
+from .conftest import CLI, plasticrl, some_slow
 
 TINY = ["evaluation.trials=3", "evaluation.episodes=4", "evaluation.progress=false", "threads=1"]
 #: long enough that a signal sent after the first checkpoint lands in training (300 generations)
@@ -252,12 +252,6 @@ SHORT = ["task=mountain_car", "evolution.trials=1", "evolution.generations=3", "
 #: (the file whose write fails, which write of it, the files written before it that must stay readable)
 WRITES = [("checkpoint.npz", 3, []), ("evolution.parquet", 1, []), ("rule_final.json", 1, ["evolution.parquet", "rule_gen0.json"]),
           ("online.parquet", 1, ["evolution.parquet", "rule_gen0.json", "rule_final.json"])]
-SLOW = pytest.mark.slow
-
-
-def some_slow(cases, fast):
-    """``cases`` with all but the indices in ``fast`` behind ``-m slow`` (each case is two runs of the command)."""
-    return [c if i in fast else pytest.param(*c, marks=SLOW) for i, c in enumerate(cases)]
 
 
 @pytest.fixture(scope="module")
@@ -397,7 +391,7 @@ def test_a_damaged_table_on_the_command_line_is_one_line_status_2(finished, tmp_
                                     f"(ArrowInvalid); delete it and rerun the same command to recompute it")
 
 
-@pytest.mark.parametrize("damage", [_truncate, pytest.param(_garbage, marks=SLOW)])
+@pytest.mark.parametrize("damage", [_truncate, pytest.param(_garbage, marks=pytest.mark.slow)])
 def test_a_damaged_rule_file_is_one_line_naming_it(damage, finished, tmp_path, cli_env):
     rule = tmp_path / "rule_final.json"
     rule.write_bytes((finished[0] / "rule_final.json").read_bytes())

@@ -16,6 +16,8 @@ from plasticrl.lanes import lanes_kernel
 from plasticrl.simd import approximation_errors, fast_cos, fast_sin, fast_tanh, libm as _libm
 from plasticrl.simulate import KernelSpec, RuleSettings, Simulator, population_kernel
 
+from .conftest import some_slow
+
 MAX_TIES = 6  # small, so that some trials outgrow their log (n_logs = -1)
 
 # spec -> (rule settings, task readings run under it); every switch value appears at least once:
@@ -45,6 +47,8 @@ SPECS = {
                  [("mountain_car_vp", "partial", {})]),
 }
 CASES = [(spec, i) for spec, (_, tasks) in SPECS.items() for i in range(len(tasks))]
+#: the default suite's share of the grid: one case per task family and the synchronous sweep (the rest: -m slow)
+FAST = [("mc_eq3", 0), ("acrobot_eq2", 0), ("cart_pole_eq3", 0), ("mc_sync3", 0)]
 
 
 def _sim(spec: str, i: int) -> Simulator:
@@ -89,7 +93,7 @@ def threads():
     numba.set_num_threads(before)
 
 
-@pytest.mark.parametrize("spec, i", CASES)
+@pytest.mark.parametrize("spec, i", some_slow(CASES, fast=[CASES.index(c) for c in FAST]))
 def test_lanes_byte_identical_to_scalar(spec, i, threads):
     sim = _sim(spec, i)
     E = 3
@@ -157,8 +161,8 @@ def test_lanes_kernel_refuses_what_it_does_not_run():
         lanes_kernel(spec._replace(family=7))
 
 
-@pytest.mark.parametrize("spec, i", [("mc_eq3", 0), ("mc_eq3", 2), ("acrobot_eq2", 1), ("acrobot_eq2", 2),
-                                     ("cart_pole_eq3", 1)])
+@pytest.mark.parametrize("spec, i", some_slow([("mc_eq3", 0), ("mc_eq3", 2), ("acrobot_eq2", 1), ("acrobot_eq2", 2),
+                                               ("cart_pole_eq3", 1)], fast=(4,)))
 def test_lanes_fast_deterministic(spec, i, threads):
     """lanes_fast: the same numbers whatever the threads, the chunking of the job list, the job order
     (hence the lane each job runs in) and the width; close to the exact kernel where both take one branch."""

@@ -14,7 +14,7 @@ from plasticrl.envs import build_task
 from plasticrl.envs.core import env_observe, env_reset, env_step
 from plasticrl.envs.family import FamilyHandle, add_search_dir, load_family
 from plasticrl.errors import ConfigError
-from tests.conftest import ROOT
+from tests.conftest import ROOT, some_slow
 
 CONF = ROOT / "examples" / "families" / "conf"
 TORQUES = (-2.0, 0.0, 2.0)
@@ -68,7 +68,7 @@ def test_partial_observability_is_the_angle_without_its_velocity():
     assert api.family_id == task.family_id and api.max_steps == 50
 
 
-@pytest.mark.parametrize("update", ["async", "sync"])
+@pytest.mark.parametrize("update", some_slow(["async", "sync"], fast=(0,)))  # sync on lanes: test_lanes.py
 def test_both_kernels_give_byte_identical_numbers(update):
     """Scalar and lanes kernels on the outside family: returns, steps, final weights and tie logs."""
     from plasticrl.rule import RuleSettings

@@ -13,7 +13,7 @@ from scipy import stats
 from plasticrl.errors import ConfigError
 from plasticrl import paper
 from plasticrl.report import figures
-from plasticrl.report.report import find_inputs, redraw, write_report
+from plasticrl.report.report import find_inputs, part_costs, redraw, write_report
 from plasticrl.report.tables import (
     format_number,
     format_p,
@@ -283,3 +283,24 @@ def test_redraw_from_parquet_files(tmp_path):
     assert "run1" in text and "figure1.png" in text
     with pytest.raises(ConfigError, match="redraw"):
         redraw(tmp_path / "nothing_here", tmp_path / "report2")
+
+
+def test_part_costs_sum_the_runs_that_ran_a_part_and_refuse_what_is_not_a_log(tmp_path):
+    from plasticrl.agents.reproduce import log_part
+
+    task_dir = tmp_path / "sweep" / "cart_pole"
+    task_dir.mkdir(parents=True)
+    log_part(task_dir, "cart_pole", "evolve", True, 100.04)       # a first run, cut off in the part (logged as 100.0)
+    log_part(task_dir, "cart_pole", "evolve", True, 20.5)         # the resumed run finishes it
+    log_part(task_dir, "cart_pole", "sarsa_full", True, 3.0)
+    log_part(task_dir, "cart_pole", "evolve", False, 0.01)        # a third run finds it done
+    got = part_costs(tmp_path / "sweep")
+    assert got.to_dict("records") == [{"task": "cart_pole", "part": "evolve", "runs": 2, "wall_s": 120.5},
+                                      {"task": "cart_pole", "part": "sarsa_full", "runs": 1, "wall_s": 3.0}]
+    assert part_costs(tmp_path / "elsewhere").empty
+    (task_dir / "parts.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(ConfigError, match="parts.csv: not a parts log"):
+        part_costs(tmp_path / "sweep")
+    (task_dir / "parts.csv").write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(ConfigError, match="parts.csv: not a parts log"):
+        part_costs(tmp_path / "sweep")

@@ -72,9 +72,21 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     assert csv.loc[("acrobot", "sarsa_full"), ["reading", "budget"]].tolist() == ["-", "cap 200"]
     assert csv.loc[("acrobot", "rule_final"), "median"] == runs.loc[("acrobot", "rule_final"), "median"]
     assert csv.loc[("cart_pole", "rule_final"), "paper"] == TABLE2["cart_pole"]["rule_final"]
-    # rerunning resumes: every part is found done, nothing is recomputed
+    # each part's wall time: parts.csv per task, summed into cost.csv and the report's cost section
+    parts = pd.read_csv(sweep / "acrobot" / "parts.csv")
+    assert parts["part"].tolist() == ["evolve", "evolve_s1", "evolve_s2", "profile", "paper", "sarsa_full",
+                                      "sarsa_partial", "sarsa_full_replacing"]
+    assert set(parts["status"]) == {"ran"} and parts["wall_s"].dtype == float
+    cost = pd.read_csv(sweep / "cost.csv").set_index(["task", "part"])
+    assert cost.loc[("acrobot", "evolve_s1"), "runs"] == 1
+    assert cost.loc[("acrobot", "evolve_s1"), "wall_s"] == parts.set_index("part").loc["evolve_s1", "wall_s"]
+    assert ("mountain_car_vp", "table1") in cost.index and "## Cost: wall time per part" in text
+    # rerunning resumes: every part is found done, nothing is recomputed, and the costs stay those of the first run
     again = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", *TINY, *PROFILE, env=cli_env)
     assert again.returncode == 0 and "evolve: done earlier" in again.stdout
+    logged = pd.read_csv(sweep / "acrobot" / "parts.csv")
+    assert len(logged) == 2 * len(parts) and set(logged["status"][len(parts):]) == {"done earlier"}
+    assert pd.read_csv(sweep / "cost.csv").set_index(["task", "part"]).equals(cost)
     # redrawing from the parquet files alone
     out = tmp_path / "redrawn"
     res = subprocess.run([sys.executable, "-m", "plasticrl.report", str(sweep), str(out)], capture_output=True, text=True, env=cli_env)

@@ -14,10 +14,15 @@ paper's setting; its runs in ``.profile/s<seed>/``, its table ``profile/online.p
 ``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
 and training resumes from its checkpoint, so a rerun continues where the last one stopped. The report
 (:mod:`plasticrl.report`) reads the tables back from the folders.
+
+Every part's wall time is appended to ``<run dir>/parts.csv`` (:data:`PARTS_LOG`: one row per part and run of
+the command, ``ran`` or ``done earlier``), so a reproduction resumed over several runs still gives each part's
+whole cost (:func:`plasticrl.report.report.part_costs`).
 """
 
 import shutil
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 import pandas as pd
@@ -26,7 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int, reading_overlay
 from ..envs import Task, build_task, with_schedule
 from ..errors import require
-from ..io import load_rule, read_table, with_run, write_parquet
+from ..io import load_rule, read_table, with_run, write_parquet, write_text
 from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from ..sarsa import SarsaSettings
 from . import evolve
@@ -35,6 +40,21 @@ from .rule import paper_weights
 from .sarsa import sarsa_online
 
 PARTS = ("evolve", "profile", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
+
+
+#: Each part's wall time per run of the command, appended (columns :data:`PARTS_LOG_COLUMNS`).
+PARTS_LOG = "parts.csv"
+#: The table whose presence marks a part done (the others: online.parquet).
+PART_TABLE = {"generalisation": "generalisation.parquet", "table1": "table1.parquet"}
+PARTS_LOG_COLUMNS = ("task", "part", "status", "wall_s", "ended")
+
+
+def log_part(out: Path, task: str, part: str, ran: bool, wall_s: float) -> None:
+    """Append one row to ``out/parts.csv`` (atomically: the file is rewritten whole)."""
+    path = Path(out) / PARTS_LOG
+    old = path.read_text(encoding="utf-8") if path.exists() else ",".join(PARTS_LOG_COLUMNS) + "\n"
+    ended = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    write_text(path, old + f"{task},{part},{'ran' if ran else 'done earlier'},{wall_s:.1f},{ended}\n")
 
 
 #: The evolve job's agents under the per-task profile.
@@ -87,10 +107,11 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         for part in parts:
             d = out / part
             t0 = time.perf_counter()
+            done = (d / PART_TABLE.get(part, "online.parquet")).exists()  # a part whose table exists is skipped
             if part in evolve_jobs:
-                lines += evolve_jobs[part].run(d).lines if not (d / "online.parquet").exists() else [f"{part}: done earlier ({d})"]
+                lines += evolve_jobs[part].run(d).lines if not done else [f"{part}: done earlier ({d})"]
             elif part == "profile":
-                if not (d / "online.parquet").exists():
+                if not done:
                     frames = []
                     for s, job in profile_jobs.items():
                         sub = out / ".profile" / f"s{s}"  # hidden: the report reads profile/online.parquet only
@@ -105,20 +126,20 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 lines.append(summary_line(df, task.name, "rule_profile", spec.last, "rule_final")
                              + f"   (per-task profile: +reading={profile})")
             elif part == "paper":
-                if not (d / "online.parquet").exists():
+                if not done:
                     df = run_test_phase(make_simulator(cfg, task, rule), paper_weights(task.name, rule), spec, "rule_paper", scratch=d / ".partial")
                     write_parquet(df, d / "online.parquet")
                     shutil.rmtree(d / ".partial", ignore_errors=True)
                 df = read_table(d / "online.parquet")
                 lines.append(summary_line(df, task.name, "rule_paper", spec.last, "rule_final"))
             elif part in sarsa:
-                if not (d / "online.parquet").exists():
+                if not done:
                     t, s = sarsa[part]
                     write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part), d / "online.parquet")
                 df = read_table(d / "online.parquet")
                 lines.append(summary_line(df, task.name, part, spec.last, PAPER_COLUMN_FOR_AGENT.get(part, part)))
             elif part == "generalisation":
-                if not (d / "generalisation.parquet").exists():
+                if not done:
                     w = load_rule(str(out / "evolve" / "rule_final.json"), rule.form, rule.window,
                                   n_synapses=gen_task.n_synapses)
                     gspec = TestSpec(spec.trials, gen_episodes, gen_episodes, spec.seed, spec.progress, spec.run)
@@ -128,7 +149,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                     shutil.rmtree(d / ".partial", ignore_errors=True)
                 lines.append(f"generalisation: {d / 'generalisation.parquet'}")
             elif part == "table1":
-                if not (d / "table1.parquet").exists():
+                if not done:
                     from ..sarsa import table1
 
                     budget = OmegaConf.to_container(cfg.agent.table1, resolve=True)
@@ -136,7 +157,9 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                     budget = {k: tuple(v) if isinstance(v, list) else v for k, v in budget.items()}
                     write_parquet(with_run(table1(budget, grid=grid, seed=spec.seed), spec.seed, spec.run), d / "table1.parquet")
                 lines.append(f"table1: {d / 'table1.parquet'}")
-            lines.append(f"  ({part}: {time.perf_counter() - t0:.1f} s)")
+            wall = time.perf_counter() - t0
+            log_part(out, task.name, part, not done, wall)
+            lines.append(f"  ({part}: {wall:.1f} s)")
         return Result(out, lines)
 
     return Job("reproduce", task, run)

@@ -11,7 +11,8 @@ Files written into ``out_dir``:
   (if the online table has ``ns_mountain_car``), ``figure2b.png`` (if a
   generalisation table is given);
 * ``table2.parquet``, ``per_trial_means.parquet``, from :func:`redraw` ``table2.csv`` (one row per cell with
-  its reading and budget: :func:`table2_csv`) and, with a Table 1 input,
+  its reading and budget: :func:`table2_csv`) and, where the runs logged their parts' wall times (``parts.csv``
+  of ``agent=reproduce``), ``cost.csv`` (:func:`part_costs`); with a Table 1 input,
   ``table1_comparison.parquet`` (names differ from the inputs so a report
   written inside a run folder never shadows them in a later :func:`redraw`).
 """
@@ -35,6 +36,7 @@ from plasticrl.errors import ConfigError
 
 from .. import paper
 from . import figures
+from ..agents.reproduce import PARTS_LOG, PARTS_LOG_COLUMNS
 from ..io import write_parquet
 from .common import duration, gap as relative_gap, header, write_csv, write_markdown
 from .tables import (
@@ -249,6 +251,7 @@ def write_report(
     meta: Mapping | None = None,
     *,
     samples: str = "episodes",
+    costs: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``report.md``, the figures and the tables into ``out_dir``; return the report's path.
 
@@ -338,6 +341,13 @@ def write_report(
                   "Best return of SARSA(λ) over all episodes and trials (ours), the paper's Table 1, "
                   "and the exact optimum where the engine computed one.", "",
                   to_markdown(_table1_display(t1))]
+
+    if costs is not None and not costs.empty:
+        lines += ["## Cost: wall time per part", "",
+                  "Each part's wall time summed over the runs of the command that ran it (`parts.csv` of each task's "
+                  f"folder; a resumed part counts every run's share). In all: {duration(costs['wall_s'].sum())}.", "",
+                  to_markdown(costs.assign(task=costs["task"].map(paper.task_label), wall=costs["wall_s"].map(duration))
+                              .drop(columns="wall_s"))]
 
     if figure_links:
         lines += ["## Figures", ""]
@@ -452,6 +462,28 @@ def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str
     return pd.DataFrame(records, columns=list(TABLE2_CSV_COLUMNS))
 
 
+def part_costs(run_dirs_or_glob) -> pd.DataFrame:
+    """Each part's wall time from the ``parts.csv`` logs under the given folders (:data:`PARTS_LOG_COLUMNS`):
+    one row per (task, part) with ``runs`` (runs of the command that ran it) and ``wall_s`` (their sum); empty
+    where no run logged its parts. A log that is not one is a :class:`ConfigError` naming the file."""
+    frames = []
+    for root in _expand(run_dirs_or_glob):
+        for path in sorted(root.rglob(PARTS_LOG)) if root.is_dir() else []:
+            try:
+                df = pd.read_csv(path, dtype={"task": str, "part": str, "status": str, "ended": str})
+            except (ValueError, UnicodeDecodeError, pd.errors.ParserError) as e:
+                raise ConfigError("redraw", f"{path}: not a parts log ({type(e).__name__})") from None
+            if tuple(df.columns) != PARTS_LOG_COLUMNS or not pd.api.types.is_numeric_dtype(df["wall_s"]):
+                raise ConfigError("redraw", f"{path}: not a parts log (columns {list(df.columns)}; expected "
+                                            f"{list(PARTS_LOG_COLUMNS)} with numeric wall_s)")
+            frames.append(df)
+    if not frames:
+        return pd.DataFrame(columns=["task", "part", "runs", "wall_s"])
+    ran = pd.concat(frames, ignore_index=True).query("status == 'ran'")
+    return (ran.groupby(["task", "part"], sort=False)["wall_s"].agg(runs="size", wall_s="sum").reset_index()
+            .astype({"runs": int}).round({"wall_s": 1}))
+
+
 def redraw(
     run_dirs_or_glob,
     out_dir,
@@ -474,10 +506,13 @@ def redraw(
     tables = {role: read_tables(paths) for role, paths in inputs.items()}
     meta = {**dict(meta or {}),
             "sources": {role: ", ".join(map(str, paths)) for role, paths in inputs.items() if paths}}
+    costs = part_costs(run_dirs_or_glob)
     report = write_report(
         out_dir, tables["online"], tables["evolution"], tables["table1"], tables["generalisation"],
-        p_schedule, gen_schedule, meta, samples=samples,
+        p_schedule, gen_schedule, meta, samples=samples, costs=costs,
     )
+    if not costs.empty:
+        write_csv(costs, Path(out_dir) / "cost.csv", index=False)
     long = pd.read_parquet(Path(out_dir) / "table2_runs.parquet")
     if not long.empty:
         roots = _expand(run_dirs_or_glob)

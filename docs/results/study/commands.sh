@@ -98,3 +98,13 @@ $PL +experiment=study task=ns_mountain_car +reading=output_major seed=2 threads=
 #     on NS, two queues (D2, F2), carried over as checkpoints if unfinished at the session's end:
 $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=0 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 threads=1
+# 12. session 12 (issue 20): the same machine as session 11; both cells resumed from their checkpoints (the in-flight
+#     copies of docs/results/study/inflight/ were the same files), two queues (G, H) of one thread each from the
+#     worktree of d34e442, at nice 19 and autogroup nice 19 (echo 19 > /proc/self/autogroup: with the kernel's
+#     autogroups, a setsid'd process at nice 19 still takes an equal share of the CPU from other sessions); then
+#     python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
+#     and Figure 2A / Figure 1 of each: python -m plasticrl.report outputs/study/ns_mountain_car/input_expected/s<seed>
+#     (copied to docs/results/study/figures/*_ns_mountain_car_input_expected_s<seed>.png); the finished cells'
+#     in-flight checkpoints removed from docs/results/study/inflight/
+$PL +experiment=study task=ns_mountain_car +reading=input_expected seed=0 threads=1   # resumed at trial 5
+$PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 threads=1   # resumed at trial 4

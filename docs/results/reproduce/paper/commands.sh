@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# `make reproduce` at the paper's scale (issue 20, item 5), as it is being run here: 3 seeds (agent.seeds=3: 5 do not
+# fit the sessions of this machine, about 9 core-hours at 3 seeds from the study's measured walls), two tasks at a
+# time (Hydra's joblib launcher, one numba thread each), the two long tasks first. Rerunning the same command resumes:
+# finished parts are skipped, training resumes from its checkpoint, a test phase from its finished chunks.
+PL="python -m plasticrl.cli"
+$PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
+    task=cart_pole,ns_mountain_car,mountain_car,acrobot,mountain_car_vp
+# Session 12 ran it from a git worktree of d8e6b50 at nice 19 and autogroup nice 19 (/work/runs/repro.sh), after
+# 8 minutes on a7673ab (those minutes' training is in evolution.parquet's wall_s; parts.csv begins with d8e6b50).
+#
+# A machine lasts about one session, so the run's state travels with the repository while it is unfinished:
+#   save (at a session's end):  I=docs/results/reproduce/paper/inflight; rm -rf $I && cp -r outputs/reproduce/paper $I &&
+#                               find $I -name plasticrl.lock -delete
+#   restore (on a new machine): mkdir -p outputs/reproduce/paper && cp -rn docs/results/reproduce/paper/inflight/. outputs/reproduce/paper/
+# then the command above. The state is checkpoints (numbers and JSON), the finished parts' parquet tables and rule
+# files, and each task's .hydra config: nothing that executes. When the run ends, inflight/ is removed and the
+# report, table2.csv, cost.csv and the figures are committed here instead.

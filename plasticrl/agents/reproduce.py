@@ -42,10 +42,10 @@ from .sarsa import sarsa_online
 PARTS = ("evolve", "profile", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
 
 
-#: Each part's wall time per run of the command, appended (columns :data:`PARTS_LOG_COLUMNS`).
-PARTS_LOG = "parts.csv"
 #: The table whose presence marks a part done (the others: online.parquet).
 PART_TABLE = {"generalisation": "generalisation.parquet", "table1": "table1.parquet"}
+#: Each part's wall time per run of the command, appended (columns :data:`PARTS_LOG_COLUMNS`).
+PARTS_LOG = "parts.csv"
 PARTS_LOG_COLUMNS = ("task", "part", "status", "wall_s", "ended")
 
 

@@ -9,6 +9,7 @@ read back can run code: rules are JSON, checkpoints an ``.npz`` of plain numeric
 :func:`load_checkpoint`).
 """
 
+import datetime as _dt
 import json
 import os
 import re
@@ -61,6 +62,31 @@ def write_parquet(df: pd.DataFrame, path: Path) -> Path:
 
 def write_text(path: Path, text: str) -> Path:
     return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+#: A reproduction's log of its parts' wall times (``<task dir>/parts.csv``), one row per part and run of the command.
+PARTS_LOG = "parts.csv"
+PARTS_LOG_COLUMNS = ("task", "part", "status", "wall_s", "ended")
+
+
+def log_part(out: Path, task: str, part: str, ran: bool, wall_s: float) -> None:
+    """Append one row to ``out/parts.csv``: status ``ran`` or ``done earlier`` (atomically: rewritten whole)."""
+    path = Path(out) / PARTS_LOG
+    old = path.read_text(encoding="utf-8") if path.exists() else ",".join(PARTS_LOG_COLUMNS) + "\n"
+    ended = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    write_text(path, old + f"{task},{part},{'ran' if ran else 'done earlier'},{wall_s:.1f},{ended}\n")
+
+
+def read_parts_log(path: Path) -> pd.DataFrame:
+    """A ``parts.csv`` written by :func:`log_part`; anything else is a :class:`ConfigError` naming the file."""
+    try:
+        df = pd.read_csv(path, dtype={"task": str, "part": str, "status": str, "ended": str})
+    except (ValueError, UnicodeDecodeError, pd.errors.ParserError) as e:
+        raise ConfigError("redraw", f"{path}: not a parts log ({type(e).__name__})") from None
+    if tuple(df.columns) != PARTS_LOG_COLUMNS or not pd.api.types.is_numeric_dtype(df["wall_s"]):
+        raise ConfigError("redraw", f"{path}: not a parts log (columns {list(df.columns)}; expected "
+                                    f"{list(PARTS_LOG_COLUMNS)} with numeric wall_s)")
+    return df
 
 
 def read_table(path: Path) -> pd.DataFrame:

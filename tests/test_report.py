@@ -286,7 +286,7 @@ def test_redraw_from_parquet_files(tmp_path):
 
 
 def test_part_costs_sum_the_runs_that_ran_a_part_and_refuse_what_is_not_a_log(tmp_path):
-    from plasticrl.agents.reproduce import log_part
+    from plasticrl.io import log_part
 
     task_dir = tmp_path / "sweep" / "cart_pole"
     task_dir.mkdir(parents=True)

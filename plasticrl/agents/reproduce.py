@@ -15,14 +15,13 @@ paper's setting; its runs in ``.profile/s<seed>/``, its table ``profile/online.p
 and training resumes from its checkpoint, so a rerun continues where the last one stopped. The report
 (:mod:`plasticrl.report`) reads the tables back from the folders.
 
-Every part's wall time is appended to ``<run dir>/parts.csv`` (:data:`PARTS_LOG`: one row per part and run of
-the command, ``ran`` or ``done earlier``), so a reproduction resumed over several runs still gives each part's
+Every part's wall time is appended to ``<run dir>/parts.csv`` (:func:`plasticrl.io.log_part`: one row per part
+and run of the command, ``ran`` or ``done earlier``), so a reproduction resumed over several runs still gives each part's
 whole cost (:func:`plasticrl.report.report.part_costs`).
 """
 
 import shutil
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import pandas as pd
@@ -31,7 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int, reading_overlay
 from ..envs import Task, build_task, with_schedule
 from ..errors import require
-from ..io import load_rule, read_table, with_run, write_parquet, write_text
+from ..io import load_rule, log_part, read_table, with_run, write_parquet
 from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from ..sarsa import SarsaSettings
 from . import evolve
@@ -44,18 +43,6 @@ PARTS = ("evolve", "profile", "paper", "sarsa_full", "sarsa_partial", "sarsa_ful
 
 #: The table whose presence marks a part done (the others: online.parquet).
 PART_TABLE = {"generalisation": "generalisation.parquet", "table1": "table1.parquet"}
-#: Each part's wall time per run of the command, appended (columns :data:`PARTS_LOG_COLUMNS`).
-PARTS_LOG = "parts.csv"
-PARTS_LOG_COLUMNS = ("task", "part", "status", "wall_s", "ended")
-
-
-def log_part(out: Path, task: str, part: str, ran: bool, wall_s: float) -> None:
-    """Append one row to ``out/parts.csv`` (atomically: the file is rewritten whole)."""
-    path = Path(out) / PARTS_LOG
-    old = path.read_text(encoding="utf-8") if path.exists() else ",".join(PARTS_LOG_COLUMNS) + "\n"
-    ended = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-    write_text(path, old + f"{task},{part},{'ran' if ran else 'done earlier'},{wall_s:.1f},{ended}\n")
-
 
 #: The evolve job's agents under the per-task profile.
 PROFILE_AGENTS = {"rule_gen0": "rule_profile_gen0", "rule_final": "rule_profile"}

@@ -36,8 +36,7 @@ from plasticrl.errors import ConfigError
 
 from .. import paper
 from . import figures
-from ..agents.reproduce import PARTS_LOG, PARTS_LOG_COLUMNS
-from ..io import write_parquet
+from ..io import PARTS_LOG, read_parts_log, write_parquet
 from .common import duration, gap as relative_gap, header, write_csv, write_markdown
 from .tables import (
     categorise,
@@ -463,20 +462,11 @@ def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str
 
 
 def part_costs(run_dirs_or_glob) -> pd.DataFrame:
-    """Each part's wall time from the ``parts.csv`` logs under the given folders (:data:`PARTS_LOG_COLUMNS`):
+    """Each part's wall time from the ``parts.csv`` logs under the given folders (:func:`plasticrl.io.log_part`):
     one row per (task, part) with ``runs`` (runs of the command that ran it) and ``wall_s`` (their sum); empty
     where no run logged its parts. A log that is not one is a :class:`ConfigError` naming the file."""
-    frames = []
-    for root in _expand(run_dirs_or_glob):
-        for path in sorted(root.rglob(PARTS_LOG)) if root.is_dir() else []:
-            try:
-                df = pd.read_csv(path, dtype={"task": str, "part": str, "status": str, "ended": str})
-            except (ValueError, UnicodeDecodeError, pd.errors.ParserError) as e:
-                raise ConfigError("redraw", f"{path}: not a parts log ({type(e).__name__})") from None
-            if tuple(df.columns) != PARTS_LOG_COLUMNS or not pd.api.types.is_numeric_dtype(df["wall_s"]):
-                raise ConfigError("redraw", f"{path}: not a parts log (columns {list(df.columns)}; expected "
-                                            f"{list(PARTS_LOG_COLUMNS)} with numeric wall_s)")
-            frames.append(df)
+    frames = [read_parts_log(path) for root in _expand(run_dirs_or_glob) if root.is_dir()
+              for path in sorted(root.rglob(PARTS_LOG))]
     if not frames:
         return pd.DataFrame(columns=["task", "part", "runs", "wall_s"])
     ran = pd.concat(frames, ignore_index=True).query("status == 'ran'")

@@ -1,0 +1,4 @@
+- task=cart_pole
+- +experiment=reproduce
+- agent.seeds=3
+- threads=1

@@ -1,0 +1,4 @@
+- task=ns_mountain_car
+- +experiment=reproduce
+- agent.seeds=3
+- threads=1

@@ -98,8 +98,9 @@ $PL +experiment=study task=ns_mountain_car +reading=output_major seed=2 threads=
 #     on NS, two queues (D2, F2), carried over as checkpoints if unfinished at the session's end:
 $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=0 threads=1
 $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 threads=1
-# 12. session 12 (issue 20): the same machine as session 11; both cells resumed from their checkpoints (the in-flight
-#     copies of docs/results/study/inflight/ were the same files), two queues (G, H) of one thread each from the
+# 12. session 12 (issue 20): the same machine as session 11; both cells resumed from the checkpoints session 11 left
+#     in outputs/ (a little past the committed in-flight copies, which queue.sh copies only where outputs/ has none),
+#     two queues (G, H) of one thread each from the
 #     worktree of d34e442, at nice 19 and autogroup nice 19 (echo 19 > /proc/self/autogroup: with the kernel's
 #     autogroups, a setsid'd process at nice 19 still takes an equal share of the CPU from other sessions); then
 #     python -m plasticrl.report study outputs/study && python docs/results/study/merge.py outputs/study/cells.csv
@@ -108,3 +109,7 @@ $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 thread
 #     in-flight checkpoints removed from docs/results/study/inflight/
 $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=0 threads=1   # resumed at trial 5
 $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 threads=1   # resumed at trial 4
+#     a check of the committed cart pole default seed 0 (best fitness 510 in trial 7): that trial alone, on this
+#     main and on 072e16a (PYTHONPATH=<a worktree of 072e16a>; there rule.size(n) was rule_size(form, window)),
+#     gives 174.13 on both, as make reproduce's seed 0 did (docs/results/reproduce/paper/inflight/cart_pole/evolve/):
+#     python docs/results/study/one_trial.py cart_pole input_major 0 7

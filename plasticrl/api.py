@@ -29,6 +29,7 @@ from .config import compose
 from .envs import Task, build_task
 from .experiment import prepare, set_threads
 from .lock import run_lock
+from .provenance import invocation
 
 __all__ = ["compose_job", "evolve", "make_task", "override_strings", "run_config", "test_rule"]
 
@@ -66,13 +67,14 @@ def run_config(cfg: DictConfig, run_dir: str | Path) -> Result:
     """Validate ``cfg`` (every key, before anything is written), then run its job in ``run_dir``.
 
     The ``plasticrl`` command calls this with Hydra's run directory. The job holds the directory's lock
-    (:mod:`plasticrl.lock`) while it runs: a second run in the same directory is refused.
+    (:mod:`plasticrl.lock`) while it runs: a second run in the same directory is refused. Each run appends
+    its line to the directory's ``provenance.jsonl`` (:func:`plasticrl.provenance.invocation`).
     """
     job = prepare(cfg)
     set_threads(cfg)
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with run_lock(out):
+    with run_lock(out), invocation(out, threads=cfg.threads):
         return job.run(out)
 
 

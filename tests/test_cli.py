@@ -210,10 +210,20 @@ def test_study_sweeps_without_dash_m_one_folder_per_cell_and_skips_what_is_done(
                                   pd.read_parquet(sweep / "mountain_car/input_major/s1/online.parquet"))
     # rerun: every cell is done, nothing is simulated, the tables stay as they were
     before = {p: p.stat().st_mtime_ns for p in sweep.rglob("*.parquet")}
-    res2 = plasticrl(*args, env=cli_env)
+    other = {**cli_env, "GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F"}  # glibc's other math variant
+    res2 = plasticrl(*args, env=other)
     assert res2.returncode == 0, res2.stderr[-2000:]
     assert res2.stdout.count("done earlier") == 4
     assert {p: p.stat().st_mtime_ns for p in sweep.rglob("*.parquet")} == before
+    # each cell logged both invocations, with what they ran on; the report counts the combinations
+    from plasticrl.provenance import read_provenance
+    from plasticrl.report.report import run_machines
+
+    logs = [read_provenance(p) for p in sorted(sweep.rglob("provenance.jsonl"))]
+    assert len(logs) == 4 and all([x["status"] for x in log] == ["ran", "ran"] for log in logs)
+    assert all(log[1]["glibc_tunables"] == other["GLIBC_TUNABLES"] for log in logs)
+    prints = {x["libm"] for log in logs for x in log}
+    assert list(run_machines(sweep)["invocations"]) == ([4, 4] if len(prints) == 2 else [8])
 
 
 def test_study_with_a_bad_reading_launches_nothing(tmp_path, cli_env):

@@ -20,11 +20,7 @@ Files written into ``out_dir``:
 from __future__ import annotations
 
 import glob
-import importlib.metadata
-import importlib.util
 import math
-import platform
-import subprocess
 import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -37,6 +33,7 @@ from plasticrl.errors import ConfigError
 from .. import paper
 from . import figures
 from ..io import PARTS_LOG, read_parts_log, write_parquet
+from ..provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
 from .common import duration, gap as relative_gap, header, write_csv, write_markdown
 from .tables import (
     categorise,
@@ -62,40 +59,6 @@ INPUT_FILES: dict[str, tuple[str, ...]] = {
     "table1": ("table1.parquet",),
     "generalisation": ("generalisation.parquet", "generalization.parquet"),
 }
-
-SOFTWARE = ("numpy", "numba", "pandas", "scipy", "matplotlib", "pyarrow")
-
-
-
-# --------------------------------------------------------------------------- provenance
-
-
-def software_versions() -> dict[str, str]:
-    """Python and library versions; "not installed" for libraries that are absent."""
-    versions = {"python": platform.python_version()}
-    for name in SOFTWARE:
-        if importlib.util.find_spec(name) is None:
-            versions[name] = "not installed"
-            continue
-        try:
-            versions[name] = importlib.metadata.version(name)
-        except importlib.metadata.PackageNotFoundError:
-            versions[name] = getattr(__import__(name), "__version__", "unknown")
-    return versions
-
-
-def git_commit(cwd: Path | None = None) -> str | None:
-    """``git rev-parse HEAD`` of the checkout holding this package, or None without git / commits."""
-    try:
-        res = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=cwd or Path(__file__).resolve().parent,
-            capture_output=True, text=True, timeout=10,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    commit = res.stdout.strip()
-    return commit if res.returncode == 0 and commit else None
-
 
 # --------------------------------------------------------------------------- sections
 
@@ -251,6 +214,7 @@ def write_report(
     *,
     samples: str = "episodes",
     costs: pd.DataFrame | None = None,
+    machines: pd.DataFrame | None = None,
 ) -> Path:
     """Write ``report.md``, the figures and the tables into ``out_dir``; return the report's path.
 
@@ -301,6 +265,15 @@ def write_report(
     lines += ["## Software", ""]
     lines += [f"- {name}: {version}" for name, version in software_versions().items()]
     lines += [f"- git commit: {git_commit() or 'unknown (no git checkout or no commit)'}", ""]
+    if machines is not None and not machines.empty:
+        one = len(machines) == 1
+        lines += ["### What the runs ran on", "",
+                  "From each run folder's `provenance.jsonl` (one line per invocation; a resumed run has several). "
+                  "`libm` fingerprints the C library's sin/cos/tanh/exp, whose last bits glibc chooses by CPU "
+                  "feature; two runs of one config are sure to agree byte for byte only where these columns agree. "
+                  + ("Every invocation ran on the same combination." if one else
+                     f"**{len(machines)} combinations**: pooled runs may differ for that reason alone."), "",
+                  to_markdown(machines.assign(commit=[c[:12] + "+dirty" * c.endswith("+dirty") for c in machines["commit"]]))]
 
     n_runs = int(long["runs"].max()) if not long.empty else 0
     lines += ["## Table 2: average return per episode per trial over the last episodes", "",
@@ -474,6 +447,24 @@ def part_costs(run_dirs_or_glob) -> pd.DataFrame:
             .astype({"runs": int}).round({"wall_s": 1}))
 
 
+def run_machines(run_dirs_or_glob) -> pd.DataFrame:
+    """What the runs under the given folders ran on, from their ``provenance.jsonl`` logs
+    (:func:`plasticrl.provenance.record`): one row per distinct combination of the fields that decide the
+    numbers (:data:`~plasticrl.provenance.NUMERIC_FIELDS`, with the CPU's features), with ``invocations`` (lines)
+    and ``folders``; empty where no run logged one."""
+    rows = []
+    for root in _expand(run_dirs_or_glob):
+        if root.is_dir():
+            for path in sorted(root.rglob(PROVENANCE_LOG)):
+                rows += [{**line, "folder": str(path.parent)} for line in read_provenance(path)]
+    keys = [*NUMERIC_FIELDS, "cpu_features"]
+    if not rows:
+        return pd.DataFrame(columns=[*keys, "invocations", "folders"])
+    df = pd.DataFrame(rows).reindex(columns=[*keys, "folder"]).fillna("unknown").astype(str)
+    return (df.groupby(keys, sort=False)["folder"].agg(invocations="size", folders="nunique").reset_index()
+            .astype({"invocations": int, "folders": int}))
+
+
 def redraw(
     run_dirs_or_glob,
     out_dir,
@@ -499,7 +490,7 @@ def redraw(
     costs = part_costs(run_dirs_or_glob)
     report = write_report(
         out_dir, tables["online"], tables["evolution"], tables["table1"], tables["generalisation"],
-        p_schedule, gen_schedule, meta, samples=samples, costs=costs,
+        p_schedule, gen_schedule, meta, samples=samples, costs=costs, machines=run_machines(run_dirs_or_glob),
     )
     if not costs.empty:
         write_csv(costs, Path(out_dir) / "cost.csv", index=False)

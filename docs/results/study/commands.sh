@@ -113,3 +113,8 @@ $PL +experiment=study task=ns_mountain_car +reading=input_expected seed=1 thread
 #     main and on 072e16a (PYTHONPATH=<a worktree of 072e16a>; there rule.size(n) was rule_size(form, window)),
 #     gives 174.13 on both, as make reproduce's seed 0 did (docs/results/reproduce/paper/inflight/cart_pole/evolve/):
 #     python docs/results/study/one_trial.py cart_pole input_major 0 7
+# 13. session 13: the cart pole default seed 0 rerun (the committed cell of session 7 did not reproduce), one
+#     thread beside the paper-scale reproduction, from a worktree of e84084b (/work/runs/cell.sh), into its own
+#     sweep folder; its evolution.parquet equals make reproduce's seed 0 in every column but wall_s; then
+#     python docs/results/study/merge.py /work/runs/cell/cells.csv && python -m plasticrl.report docs
+$PL +experiment=study task=cart_pole +reading=input_major seed=0 threads=1 hydra.sweep.dir=/work/runs/cell

@@ -1,5 +1,8 @@
 """Section ``lanes``: the population kernel vectorised across trials (issue 13), against the scalar kernel.
 
+``fast`` is the lanes kernel under the portable math (lanes_fast; ``evaluation.math=portable``), set beside the
+scalar kernel under the same math (``scalar_portable``), with which it is byte-identical.
+
 Workload (the issue's): 200 rules U(-1, 1) x 1 trial x 10 episodes, Eq. 3, partial observability, on
 mountain car, acrobot, cart pole and NS mountain car. Per task, ONE thread: the scalar
 ``population_kernel`` and the lanes kernel at 4 / 8 / 16 lanes, exact and ``fast``, called in turn
@@ -74,7 +77,7 @@ def run(args) -> dict:
     rows, mc_ratio = [], {}
     for name in TASKS:
         sim, X = _workload(name, n_rules)
-        variants = {"scalar": population_kernel(sim.spec)}
+        variants = {"scalar": population_kernel(sim.spec), "scalar_portable": population_kernel(sim.spec, "portable")}
         for L in WIDTHS:
             variants[f"lanes{L}"] = lanes_kernel(sim.spec, L)
         for L in WIDTHS:
@@ -83,8 +86,10 @@ def run(args) -> dict:
         fns = {k: _caller(v, sim, X, E) for k, v in variants.items()}
         for fn in fns.values():  # warm-up (compile or load from the cache) and the identity check
             fn(0)
-        ref = fns["scalar"].last["out"]
-        same = {k: _same(ref, fn.last["out"]) for k, fn in fns.items()}
+        ref, pref = fns["scalar"].last["out"], fns["scalar_portable"].last["out"]
+        # the exact lanes against the scalar kernel; the fast lanes (the portable math) against the portable scalar
+        same = {k: _same(pref if k.startswith("fast") or k == "scalar_portable" else ref, fn.last["out"])
+                for k, fn in fns.items()}
         fast_diff = {k: float(np.mean(fn.last["out"][1].sum(axis=1) != ref[1].sum(axis=1))) for k, fn in fns.items()}
         recs = {k: [] for k in fns}
         for i in range(reps):  # interleaved
@@ -94,8 +99,11 @@ def run(args) -> dict:
         sps = {k: float(np.median([r["steps_per_s"] for r in v])) for k, v in recs.items()}
         ratio = {k: float(np.median([r["steps_per_s"] / s["steps_per_s"] for r, s in zip(recs[k], recs["scalar"])]))
                  for k in recs}
+        ratio_p = {k: float(np.median([r["steps_per_s"] / s["steps_per_s"]
+                                       for r, s in zip(recs[k], recs["scalar_portable"])])) for k in recs}
         oth = float(np.median([r["other_cpus"] or 0.0 for v in recs.values() for r in v]))
-        out[name] = {"steps_per_s": sps, "ratio": ratio, "same": same, "fast_trials_differing": fast_diff,
+        out[name] = {"steps_per_s": sps, "ratio": ratio, "ratio_portable": ratio_p, "same": same,
+                     "fast_trials_differing": fast_diff,
                      "other_cpus": oth, "steps": int(ref[1].sum())}
         for k in fns:
             target = None
@@ -103,12 +111,16 @@ def run(args) -> dict:
                 target = TARGET_LANES
             elif name == "mountain_car" and k.startswith("fast"):
                 target = TARGET_FAST
-            note = ("same" if same[k] else "NO") if not k.startswith("fast") else f"{fast_diff[k]:.0%} trials differ"
-            rows.append([name if k == "scalar" else "", k, rate(sps[k]), f"{ratio[k]:.2f}x", note, others(oth),
+            note = "same" if same[k] else "NO"
+            if k.startswith("fast") or k == "scalar_portable":
+                note += f" as scalar_portable; {fast_diff[k]:.0%} trials differ from libm's"
+            portable = k.startswith("fast") or k == "scalar_portable"
+            rows.append([name if k == "scalar" else "", k, rate(sps[k]), f"{ratio[k]:.2f}x",
+                         f"{ratio_p[k]:.2f}x" if portable else "", note, others(oth),
                          verdict(None if target is None else ratio[k] >= target)])
         if name == "mountain_car":
             mc_ratio = ratio
-    print(table(["task", "kernel", "steps/s/core", "vs scalar", "identical", "others", "target"], rows,
+    print(table(["task", "kernel", "steps/s/core", "vs scalar", "vs scalar_portable", "identical", "others", "target"], rows,
                 f"lanes: {n_rules} rules U(-1,1) x 1 trial x {E} episodes, Eq. 3, partial observability, 1 thread "
                 f"(median of {reps} interleaved repetitions)"))
     print(f"  targets on mountain car: lanes >= {TARGET_LANES}x, lanes_fast >= {TARGET_FAST}x the scalar kernel per core;"

@@ -133,11 +133,11 @@ def output_activation(out, action, output_mode, z=0.0):
 
 
 @per_step
-def act(W, u, net, out, argmax_mode, output_mode, script, n_script, rng, log, n_tie, t_trial):
+def act(W, u, net, out, argmax_mode, output_mode, script, n_script, rng, log, n_tie, t_trial, mc=0):
     """One action of one trial (the fused trial kernel and the agent-step kernel): the forward pass, the
     argmax over the net input (``ARGMAX_NET``) or the activation, a tie broken by :func:`tie_pick` as the
     trial's ``n_tie``-th, then the output layer. Returns ``(action, ties met so far)``."""
-    policy_forward(W, u, net, out)
+    policy_forward(W, u, net, out, 0.0, mc)
     v = net if argmax_mode == ARGMAX_NET else out
     best, n_best, first = best_first(v)
     if n_best == 1.0:

@@ -2,8 +2,8 @@
 
 A run folder is written by one or more invocations (a resumed run continues on whatever code and machine the
 next invocation has). ``provenance.jsonl`` gets one line per invocation: when it started, the package version and
-git commit, the libraries that compute (numpy, numba, llvmlite), the CPU and its vector features, the C library
-and a fingerprint of its math functions.
+git commit, the libraries that compute (numpy, numba, llvmlite), the CPU and its vector features, numpy's vector
+targets, the C library and a fingerprint of its math functions.
 
 The fingerprint matters because the kernels call libm (``sin``, ``cos``, ``tanh``, through numba) and glibc
 picks its implementation by CPU feature at load time: on this machine the FMA and the SSE2/AVX variants give
@@ -38,7 +38,7 @@ SOFTWARE = ("numpy", "numba", "llvmlite", "pandas", "scipy", "matplotlib", "pyar
 #: the CPU features that choose glibc's math variants (x86-64) or change vector code
 CPU_FEATURES = ("sse4_2", "avx", "avx2", "fma", "avx512f")
 #: the fields of a line that decide a run's numbers (beside its config): equal fields, equal tables
-NUMERIC_FIELDS = ("version", "commit", "numpy", "numba", "llvmlite", "libm")
+NUMERIC_FIELDS = ("version", "commit", "numpy", "numba", "llvmlite", "libm", "numpy_simd")
 
 
 def software_versions() -> dict[str, str]:
@@ -111,6 +111,20 @@ def cpu() -> dict[str, str]:
     return {"cpu": model, "cpu_features": features}
 
 
+def numpy_simd() -> str:
+    """The vector targets numpy dispatches to on this CPU (``NPY_DISABLE_CPU_FEATURES`` removes some): on AVX-512
+    its float64 exp/log are its own code, not libm's; "unknown" where numpy does not say."""
+    try:
+        from numpy._core import _multiarray_umath as umath
+    except ImportError:  # numpy 1.x
+        try:
+            from numpy.core import _multiarray_umath as umath
+        except ImportError:
+            return "unknown"
+    features = getattr(umath, "__cpu_features__", {})
+    return ",".join(t for t in getattr(umath, "__cpu_dispatch__", []) if features.get(t)) or "none"
+
+
 @lru_cache(maxsize=1)
 def machine() -> dict[str, str]:
     """What this process computes with: package, commit, libraries, CPU, C library and its fingerprint."""
@@ -120,6 +134,7 @@ def machine() -> dict[str, str]:
     info = {"version": __version__, "commit": git_commit(dirty=True) or "none"}
     info.update(software_versions())
     info.update(cpu())
+    info["numpy_simd"] = numpy_simd()
     info.update({"machine": platform.machine(), "host": platform.node(), "libc": f"{libc} {libc_version}".strip(),
                  "libm": libm_fingerprint(), "glibc_tunables": os.environ.get("GLIBC_TUNABLES", "")})
     return info

@@ -28,6 +28,7 @@ from .branches import distinct_branches, memo_plan
 from .envs import Task
 from .envs.core import MAX_STATE, env_observe, env_reset, env_step
 from .errors import require
+from .simd.generic import LIBM, PORTABLE
 from .policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
 from .rng import stream_seed
 from .rule import (
@@ -51,6 +52,10 @@ __all__ = ["Jobs", "KernelSpec", "RuleParams", "Rollout", "RuleSettings", "Simul
 #: also conf/config.yaml's (tests/test_lanes.py checks they agree)
 DEFAULT_KERNEL = "lanes"
 KERNELS = (DEFAULT_KERNEL, "scalar", "lanes_fast")
+#: evaluation.math: the C library's tanh/sin/cos (whose last bits glibc chooses by CPU feature), or the portable
+#: forms (the same numbers on every machine; lanes_fast's); docs/semantics.md, "Determinism across machines"
+DEFAULT_MATH = "libm"
+MATHS = (DEFAULT_MATH, "portable")
 
 
 class RuleParams(NamedTuple):
@@ -87,8 +92,8 @@ class KernelSpec(NamedTuple):
 
 
 @njit(inline="always", error_model="numpy")
-def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rule, w, n_episodes, seed, script, n_script,
-           returns, steps, final, log, n_log):
+def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, MC, task, rule, w, n_episodes, seed, script,
+           n_script, returns, steps, final, log, n_log):
     """One RL trial; writes ``returns[e]``, ``steps[e]`` per episode and the final policy weights ``final``.
 
     Ties. At the ``q``-th tie of the trial (``n`` outputs share the largest value) the choice among
@@ -167,20 +172,20 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rul
             Hpost[:] = 0.0
             Htheta[:] = 0.0
             Hr[:] = 0.0
-        env_observe(FAMILY, state, obs_idx, obs_center, obs_half, u)
+        env_observe(FAMILY, state, obs_idx, obs_center, obs_half, u, 0.0, MC)
         u[d] = 1.0
         for j in range(n_out):
             u[d + 1 + j] = o_prev[j]
         total = 0.0
         t = 0
         while True:
-            a, n_tie = act(W, u, net, out, ARGMAX, OUTPUT, script, n_script, rng, log, n_tie, t_trial)
-            r, done = env_step(FAMILY, state, a, params)
+            a, n_tie = act(W, u, net, out, ARGMAX, OUTPUT, script, n_script, rng, log, n_tie, t_trial, MC)
+            r, done = env_step(FAMILY, state, a, params, 0.0, MC)
             total += r
             t += 1
             t_trial += 1
             rs = r / reward_scale
-            env_observe(FAMILY, state, obs_idx, obs_center, obs_half, un)
+            env_observe(FAMILY, state, obs_idx, obs_center, obs_half, un, 0.0, MC)
             un[d] = 1.0
             for j in range(n_out):
                 un[d + 1 + j] = out[j]
@@ -188,7 +193,7 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rul
             if RESET == RESET_STEP:
                 y = 0.0
             y = rule_update(FORM, UPDATE, RECUR, RESET == RESET_SYNAPSE, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre,
-                            out, nxt, hist, sync_hist, rs, w, y, rule.modulated, rule.normalise)
+                            out, nxt, hist, sync_hist, rs, w, y, rule.modulated, rule.normalise, 0.0, MC)
             if done or t >= max_steps:
                 break
             for k in range(n_in):
@@ -203,16 +208,19 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rul
 
 
 @lru_cache(maxsize=None)
-def population_kernel(spec: KernelSpec):
-    """The population kernel specialised to ``spec`` (compiled once per process, cached on disk).
+def population_kernel(spec: KernelSpec, math: str = DEFAULT_MATH):
+    """The population kernel specialised to ``spec`` and ``math`` (compiled once per process, cached on disk).
 
     ``kernel(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts,
     returns, steps, final, logs, n_logs)`` runs job ``j``: a trial of rule ``W_rules[job_row[j]]`` drawing
     from the stream ``stream_seed(seed, job_rule[j], job_trial[j])`` (the rule's and the trial's numbers
     in the whole run), with the tie script ``scripts[j, :n_scripts[j]]``; it fills ``returns[j, e]``,
     ``steps[j, e]``, ``final[j]``, the tie log ``logs[j]`` and ``n_logs[j]``. A run split into chunks of
-    jobs (threads, Ray tasks) gives the same numbers as one call.
+    jobs (threads, Ray tasks) gives the same numbers as one call. ``math`` (``evaluation.math``): ``libm`` calls
+    the C library's tanh/sin/cos, ``portable`` the Cephes forms of :mod:`plasticrl.simd.generic`.
     """
+    require(math in MATHS, "evaluation.math", f"must be one of {list(MATHS)}, got {math!r}")
+    MC = PORTABLE if math == "portable" else LIBM
     FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
     FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
     if len(spec.shape) != 2:
@@ -225,7 +233,7 @@ def population_kernel(spec: KernelSpec):
         if task.n_actions != N_OUT or task.obs_idx.shape[0] != D or rule.rows.shape[0] != N_OUT * (D + 1 + N_OUT):
             raise ValueError("the task's shape differs from the kernel's (KernelSpec.shape)")
         for j in prange(job_row.shape[0]):
-            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, task, rule, W_rules[job_row[j]], n_episodes,
+            _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, MC, task, rule, W_rules[job_row[j]], n_episodes,
                    stream_seed(seed, job_rule[j], job_trial[j]), scripts[j], n_scripts[j], returns[j], steps[j], final[j],
                    logs[j], n_logs[j:j + 1])
 
@@ -266,14 +274,16 @@ class Simulator:
     """
 
     def __init__(self, task: Task, rule: RuleSettings = RuleSettings(), memo: bool = True, max_ties: int = 64,
-                 kernel: str = DEFAULT_KERNEL):
+                 kernel: str = DEFAULT_KERNEL, math: str = DEFAULT_MATH):
         require(kernel in KERNELS, "evaluation.kernel", f"must be one of {list(KERNELS)}, got {kernel!r}")
+        require(math in MATHS, "evaluation.math", f"must be one of {list(MATHS)}, got {math!r}")
         if rule.form == 4 and rule.output == "tanh":  # a legal but degenerate run: said when it runs, not at the check
             warnings.warn(ABCD_TANH_WARNING, UserWarning, stacklevel=2)
         self.task = task
         self.rule = rule
         self.memo = bool(memo)
         self.kernel = kernel
+        self.math = math
         self.max_ties = int(max_ties)
         order = synapse_order(task.obs_dim, task.n_actions, rule.order_major, rule.bias_position)
         n_in = task.obs_dim + 1 + task.n_actions
@@ -312,12 +322,13 @@ class Simulator:
 
     def _kernel(self, n_jobs: int):
         """The kernel for a wave of ``n_jobs``: ``lanes`` runs a wave with fewer jobs than lanes on the scalar
-        kernel (byte-identical, and faster than lanes left masked); ``lanes_fast`` always runs on lanes."""
+        kernel (byte-identical, and faster than lanes left masked); ``lanes_fast`` always runs on lanes. Under
+        ``math=portable`` the lanes take the portable forms on the whole vector (lanes_fast's numbers)."""
         from .lanes import LANES, lanes_kernel
 
         if self.kernel == "scalar" or (self.kernel == "lanes" and n_jobs < LANES):
-            return population_kernel(self.spec)
-        return lanes_kernel(self.spec, LANES, fast=self.kernel == "lanes_fast")
+            return population_kernel(self.spec, self.math)
+        return lanes_kernel(self.spec, LANES, fast=self.kernel == "lanes_fast" or self.math == "portable")
 
     def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0,
             first_rule: int = 0, memo: bool | None = None) -> Rollout:

@@ -118,8 +118,18 @@ def test_run_id_follows_what_shapes_the_agent():
     base = run_id(compose(["task=mountain_car"]))
     assert run_id(compose(["task=mountain_car", "sarsa.full.alpha=0.3", "reproduction.profile=onehot3"])) == base
     assert run_id(compose(["task=mountain_car", "threads=1", "evaluation.progress=false"])) == base
-    for shaping in ("evaluation.trials=3", "policy.order=output", "seed=1", "task.fitness.trials=2"):
+    for shaping in ("evaluation.trials=3", "policy.order=output", "seed=1", "task.fitness.trials=2", "evaluation.math=portable"):
         assert run_id(compose(["task=mountain_car", shaping])) != base, shaping
+    # libm, the default, leaves the ids (and checkpoints) of the runs made before evaluation.math existed as they were
+    from plasticrl.agents.evolve import config_hash
+
+    from omegaconf import open_dict
+
+    before = compose(["task=mountain_car"])
+    with open_dict(before):
+        del before.evaluation["math"]
+    assert run_id(before) == base and config_hash(before) == config_hash(compose(["task=mountain_car"]))
+    assert config_hash(compose(["task=mountain_car", "evaluation.math=portable"])) != config_hash(before)
     sarsa = run_id(compose(["task=mountain_car", "agent=sarsa"]))
     assert run_id(compose(["task=mountain_car", "agent=sarsa", "sarsa.partial.alpha=0.3"])) != sarsa
     assert run_id(compose(["task=mountain_car", "agent=sarsa", "rule=eq2"])) == sarsa

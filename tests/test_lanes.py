@@ -194,6 +194,33 @@ def test_lanes_fast_deterministic(spec, i, threads):
     np.testing.assert_allclose(ref[2][agree], exact[2][agree], rtol=1e-4, atol=1e-4)  # ... up to rounding
 
 
+@pytest.mark.parametrize("spec, i", some_slow(CASES, fast=[CASES.index(c) for c in (("cart_pole_eq3", 0), ("acrobot_eq2", 0))]))
+def test_portable_math_scalar_is_lanes_fast(spec, i, threads):
+    """evaluation.math=portable: the scalar kernel with the portable transcendentals (simd.generic's Cephes forms)
+    gives lanes_fast's numbers byte for byte, so a wave of few jobs may run on the scalar kernel; through the
+    Simulator the lanes (math=portable) and lanes_fast agree too."""
+    sim = _sim(spec, i)
+    E = 3
+    args = _jobs(sim, 21, seed=CASES.index((spec, i)))
+    threads(2)
+    portable = _run(population_kernel(sim.spec, "portable"), sim, *args[:4], E, 9, *args[4:])
+    assert _same(portable, _run(lanes_kernel(sim.spec, 8, fast=True), sim, *args[:4], E, 9, *args[4:]))
+    W = args[0]
+    by = {(k, m): Simulator(sim.task, sim.rule, max_ties=MAX_TIES, kernel=k, math=m).run(W, 9, E, seed=4, memo=False)
+          for k, m in (("lanes", "portable"), ("scalar", "portable"), ("lanes_fast", "libm"))}
+    first = by[("lanes", "portable")]
+    for r in by.values():
+        assert r.returns.tobytes() == first.returns.tobytes() and r.final_weights.tobytes() == first.final_weights.tobytes()
+
+
+def test_portable_math_is_one_line_checked():
+    sim = _sim("mc_eq3", 0)
+    from plasticrl.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"evaluation.math: must be one of \['libm', 'portable'\]"):
+        Simulator(sim.task, sim.rule, math="fast")
+
+
 def test_fast_transcendentals_error_bound():
     """The bound documented in docs/lanes.md: at most 2 ulp (2.3e-16 absolute) from libm, as the kernels call it."""
     err = approximation_errors(n=200_001)

@@ -104,3 +104,71 @@ def test_run_machines_counts_the_combinations_that_decide_the_numbers(tmp_path):
     assert len(got) == 2
     assert run_machines(tmp_path / "nowhere").empty
     assert isinstance(run_machines(tmp_path), pd.DataFrame)
+
+
+MACHINE_RUN = """
+import hashlib, sys
+import numpy as np
+from plasticrl.agents.common import rule_settings
+from plasticrl.config import compose
+from plasticrl.envs import build_task
+from plasticrl.simulate import Simulator
+cfg = compose(["task=acrobot"])
+task, rule = build_task(cfg.task, "partial"), rule_settings(cfg)
+# 64 random rules from near zero to large: a few of their trials meet an input where glibc's variants part
+W = np.random.default_rng(1).standard_normal((64, rule.size(task.n_synapses))) * np.geomspace(0.01, 3, 64)[:, None]
+for kernel, math in (("%s", "portable"), ("scalar", "libm")):
+    r = Simulator(task, rule, memo=False, kernel=kernel, math=math).run(W, 2, 10, seed=3)
+    print(math, hashlib.sha1(r.returns.tobytes() + r.final_weights.tobytes()).hexdigest())
+"""
+
+
+def _run_on(kernel: str, env_extra: dict) -> dict:
+    import os
+
+    res = subprocess.run([sys.executable, "-c", MACHINE_RUN % kernel], env={**os.environ, **env_extra},
+                         capture_output=True, text=True, timeout=1800)
+    assert res.returncode == 0, res.stderr[-2000:]
+    return dict(line.split() for line in res.stdout.splitlines())
+
+
+def test_portable_math_gives_the_same_numbers_under_either_glibc_variant():
+    # two "machines": this CPU's glibc math, and glibc's other variant (FMA masked), the portable run on another kernel
+    here, there = _run_on("scalar", {}), _run_on("lanes", {"GLIBC_TUNABLES": NO_FMA})
+    assert here["portable"] == there["portable"]
+    if fingerprint_in({"GLIBC_TUNABLES": NO_FMA}) != libm_fingerprint():  # glibc on an FMA CPU: libm's numbers part
+        assert here["libm"] != there["libm"]
+
+
+CMA_RUN = """
+import hashlib, sys
+import numpy as np
+import plasticrl.optim.cmaes as cm
+if sys.argv[1] == "np.exp":
+    cm._exp = np.exp  # what (1+1)-CMA took before session 13
+rng = np.random.default_rng(0)
+es = cm.OnePlusOneCMA(rng.standard_normal((16, 6)), -np.inf, 0.5, 1)
+for _ in range(300):
+    X = es.ask()
+    es.tell(-np.sum((X - 1.0) ** 2, axis=1))
+print(hashlib.sha1(es.sigma.tobytes() + es.x.tobytes()).hexdigest())
+"""
+NO_AVX512_NUMPY = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+
+
+def _cma_on(exp: str, env_extra: dict) -> str:
+    import os
+
+    res = subprocess.run([sys.executable, "-c", CMA_RUN, exp], env={**os.environ, **env_extra}, capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    return res.stdout.strip()
+
+
+def test_cma_step_sizes_do_not_follow_numpys_vector_code():
+    # numpy's float64 exp is its own vector code on an AVX-512 CPU (elsewhere libm's); (1+1)-CMA takes libm's
+    assert _cma_on("libm", {}) == _cma_on("libm", NO_AVX512_NUMPY)
+    import numpy._core._multiarray_umath as umath
+
+    if umath.__cpu_features__.get("AVX512_SKX"):  # where numpy has its own exp, np.exp's runs part
+        assert _cma_on("np.exp", {}) != _cma_on("np.exp", NO_AVX512_NUMPY)

@@ -17,7 +17,7 @@ from ..io import online_frame, read_table, write_parquet
 from ..paper import TABLE2
 from ..progress import Progress
 from ..rule import RuleSettings
-from ..simulate import DEFAULT_KERNEL, Simulator
+from ..simulate import DEFAULT_KERNEL, DEFAULT_MATH, Simulator
 from ..stats import per_trial_means
 
 
@@ -77,7 +77,7 @@ class TestSpec:
 
 #: Keys that never change a run's numbers (display, parallelism, where results go): left out of run_id.
 NOT_SHAPING = ("hydra", "threads", "ray")
-NOT_SHAPING_EVALUATION = ("progress", "backend", "memo")  # and "kernel" unless lanes_fast (approximate)
+NOT_SHAPING_EVALUATION = ("progress", "backend", "memo")  # and "kernel" unless lanes_fast, "math" unless portable
 
 
 #: Per agent, the config nodes that shape its numbers; the others (the baseline's settings for an evolve run,
@@ -117,6 +117,8 @@ def run_id(cfg: DictConfig) -> str:
     drop_unset_target(body)
     if body.get("evaluation", {}).get("kernel") != "lanes_fast":
         body.get("evaluation", {}).pop("kernel", None)
+    if body.get("evaluation", {}).get("math") == DEFAULT_MATH:  # the ids of runs from before the key stay as they were
+        body["evaluation"].pop("math")
     return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
@@ -141,7 +143,8 @@ def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None
 
         return GymSimulator(task, rule or rule_settings(cfg))
     memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
-    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)))
+    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)),
+                     math=str(OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH)))
 
 
 def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,

@@ -50,7 +50,7 @@ from ..optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
 from ..progress import Progress
 from ..rng import stream_seed
 from ..branches import expected_returns
-from ..simulate import Simulator
+from ..simulate import DEFAULT_MATH, Simulator
 from .common import Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}
@@ -274,6 +274,8 @@ def config_hash(cfg: DictConfig) -> str:
     keep = drop_unset_target(OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(TRAINING_KEYS)), resolve=True))
     if OmegaConf.select(cfg, "evaluation.kernel") == "lanes_fast":  # the one kernel whose numbers differ
         keep["kernel"] = "lanes_fast"
+    if OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH) != DEFAULT_MATH:  # libm's checkpoints resume as before
+        keep["math"] = str(OmegaConf.select(cfg, "evaluation.math"))
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 

@@ -32,6 +32,7 @@ evaluation:                  # the testing phase (Section 3.4; conf/evaluation_t
   backend: local             # local (numba prange) | ray
   memo: true                 # copy trials whose tie-break choices repeat a simulated branch (same numbers, less work)
   kernel: lanes              # lanes (trials in SIMD lanes) | scalar: identical numbers; lanes_fast: approximate tanh/cos (not identical)
+  math: libm                 # libm (the C library's tanh/sin/cos: last bits chosen by the CPU's features) | portable (the same numbers on every machine; docs/semantics.md)
   progress: true
 
 evolution:                   # the training phase (Section 3.5)
@@ -66,7 +67,8 @@ hydra:
       Outputs: outputs/<agent>/<task>/<overrides>/ (online.parquet, evolution.parquet, rule_*.json).
       Fitness is maximised. Readings the paper leaves open: policy.* and rule.* (docs/semantics.md).
       task.fitness.mode=sampled|expected (Section 3.5's trials, or the exact expectation over tie-break branches);
-      evaluation.memo (copy repeated branches) and evaluation.kernel=lanes|scalar give identical numbers.
+      evaluation.memo (copy repeated branches) and evaluation.kernel=lanes|scalar give identical numbers;
+      evaluation.math=portable gives the same numbers on every machine (libm's depend on the CPU).
     footer: |
       Print the composed config without running: plasticrl --cfg job [overrides]. Hydra's own options: --hydra-help.
   callbacks:

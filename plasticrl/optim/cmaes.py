@@ -143,6 +143,13 @@ def _as_generators(rng: RngLike, n: int) -> list[np.random.Generator]:
     return gens
 
 
+def _exp(x: np.ndarray) -> np.ndarray:
+    """``exp`` elementwise through the C library (``math.exp``), not ``np.exp``: on a CPU with AVX-512 numpy runs
+    its own vector exp, whose last bits differ from libm's, and (1+1)-CMA's step sizes, hence evolution, then
+    parted between machines (docs/semantics.md, "Determinism across machines"). numpy's exp elsewhere is libm's."""
+    return np.array([math.exp(v) for v in np.ravel(x)], dtype=float).reshape(np.shape(x))
+
+
 def rank_one_update(
     A: np.ndarray, A_inv: np.ndarray, v: np.ndarray, w: np.ndarray, alpha: np.ndarray | float, beta: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -246,7 +253,7 @@ class OnePlusOneCMA:
         y, cand = self._pending()
         success = f_new >= self.f  # NaN -> False
         self.p_succ = (1.0 - P.c_p) * self.p_succ + P.c_p * success
-        self.sigma = self.sigma * np.exp((self.p_succ - P.p_target) / (P.d * (1.0 - P.p_target)))
+        self.sigma = self.sigma * _exp((self.p_succ - P.p_target) / (P.d * (1.0 - P.p_target)))
         idx = np.flatnonzero(success)
         if idx.size:
             self.x[idx] = cand[idx]

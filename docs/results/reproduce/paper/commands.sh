@@ -8,6 +8,11 @@ $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
     task=cart_pole,ns_mountain_car,mountain_car,acrobot,mountain_car_vp
 # Session 12 ran it from a git worktree of d8e6b50 at nice 19 and autogroup nice 19 (/work/runs/repro.sh), after
 # 8 minutes on a7673ab (those minutes' training is in evolution.parquet's wall_s; parts.csv begins with d8e6b50).
+# Session 13 resumed it on e84084b, then found that CMA-CoSyNe's step size had taken numpy's AVX-512 exp on these
+# machines (docs/semantics.md, "Determinism across machines"): cart pole's parts so far (the default's three seeds,
+# tested at 336.8, 313.5 and 324.8, and the profile's seed 0 in flight) were set aside and cart pole started again
+# on bfeb8ef, where the optimiser takes libm's exp; NS, mountain car and acrobot (CoSyNe) resumed as they were.
+# From bfeb8ef on, each task folder's provenance.jsonl says what every invocation ran on.
 #
 # A machine lasts about one session, so the run's state travels with the repository while it is unfinished:
 #   save (at a session's end):  I=docs/results/reproduce/paper/inflight; rm -rf $I && cp -r outputs/reproduce/paper $I &&

@@ -207,7 +207,6 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, MC, task,
     n_log[0] = n_tie if n_tie <= max_log else -1
 
 
-@lru_cache(maxsize=None)
 def population_kernel(spec: KernelSpec, math: str = DEFAULT_MATH):
     """The population kernel specialised to ``spec`` and ``math`` (compiled once per process, cached on disk).
 
@@ -220,7 +219,11 @@ def population_kernel(spec: KernelSpec, math: str = DEFAULT_MATH):
     the C library's tanh/sin/cos, ``portable`` the Cephes forms of :mod:`plasticrl.simd.generic`.
     """
     require(math in MATHS, "evaluation.math", f"must be one of {list(MATHS)}, got {math!r}")
-    MC = PORTABLE if math == "portable" else LIBM
+    return _population_kernel(spec, PORTABLE if math == "portable" else LIBM)
+
+
+@lru_cache(maxsize=None)
+def _population_kernel(spec: KernelSpec, MC: int):
     FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
     FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
     if len(spec.shape) != 2:

@@ -42,7 +42,8 @@ hydra:
       Fitness is maximised. Readings the paper leaves open: policy.* and rule.* (docs/semantics.md).\n\
       task.fitness.mode=sampled|expected (Section 3.5's trials, or the exact expectation\
       \ over tie-break branches);\nevaluation.memo (copy repeated branches) and evaluation.kernel=lanes|scalar\
-      \ give identical numbers.\n"
+      \ give identical numbers;\nevaluation.math=portable gives the same numbers on\
+      \ every machine (libm's depend on the CPU).\n"
     footer: 'Print the composed config without running: plasticrl --cfg job [overrides].
       Hydra''s own options: --hydra-help.
 

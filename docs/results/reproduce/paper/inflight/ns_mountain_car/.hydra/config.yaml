@@ -15,6 +15,7 @@ evaluation:
   backend: local
   memo: true
   kernel: lanes
+  math: libm
   progress: false
 evolution:
   trials: 10

@@ -313,6 +313,8 @@ def compose_with_dir(job: list[str], hydra_overrides: list[str], config_dir: str
     h = cfg.hydra
     run_dir = Path(str(h.sweep.dir), str(h.sweep.subdir)) if multirun else Path(str(h.run.dir))
     sweeps = str(h.mode) in ("MULTIRUN", "RunMode.MULTIRUN")
+    if multirun:  # where this command's sweep writes, for a signal that arrives while workers run its jobs
+        RUNNING["sweep"] = Path(str(h.sweep.dir)).resolve()
     with open_dict(cfg):
         del cfg["hydra"]
     return cfg, run_dir.resolve(), sweeps
@@ -321,7 +323,8 @@ def compose_with_dir(job: list[str], hydra_overrides: list[str], config_dir: str
 FAILED = "FAILED.txt"  # a sweep job that failed while running leaves its one-line error here
 INTERRUPTED = "INTERRUPTED.txt"  # a sweep job stopped by SIGTERM / SIGINT leaves the signal's name here
 
-#: The last job started in this process (``last``: its directory) and the sweep's root under ``-m`` (``root``).
+#: The last job started in this process (``last``: its directory) and the sweep's root under ``-m`` (``root``);
+#: ``sweep``: the sweep's root as the command line composed it (its jobs may run in other processes).
 RUNNING: dict = {}
 
 
@@ -404,7 +407,14 @@ def interrupted_lines(sig: Interrupted, argv: list[str]) -> list[str]:
     command = shlex.join(["plasticrl", *argv])
     out, root = RUNNING.get("last"), RUNNING.get("root")
     if out is None:
-        return [f"plasticrl: interrupted by {sig.name} before any job ran; nothing was written; run again: {command}"]
+        sweep = RUNNING.get("sweep")
+        started = sorted(p.parent.parent for p in Path(sweep).rglob(".hydra/overrides.yaml")) if sweep else []
+        if not started:
+            return [f"plasticrl: interrupted by {sig.name} before any job ran; nothing was written; run again: {command}"]
+        # a launcher's worker processes ran the jobs (hydra/launcher=local): this process cannot tell which finished
+        return [f"plasticrl: interrupted by {sig.name}; the sweep's jobs ran in the launcher's worker processes: "
+                f"{len(started)} job(s) of {sweep} started, each keeping its checkpoint and the tables it finished; "
+                f"the rerun skips what finished and resumes the rest: {command}"]
     head = f"plasticrl: interrupted by {sig.name}; the generation or test chunk in progress was dropped, "
     kept = f"everything finished is kept in {out}" + (" (checkpoint.npz: the last finished generation)"
                                                      if (Path(out) / "checkpoint.npz").exists() else "")

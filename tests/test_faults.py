@@ -118,6 +118,26 @@ def test_a_signal_in_a_sweep_stops_launching_and_lists_what_finished(tmp_path, c
     assert not (sweep / "g3").exists()  # never launched
 
 
+def test_a_signal_while_a_launchers_workers_run_the_jobs_does_not_say_nothing_was_written(tmp_path):
+    """hydra/launcher=local: the jobs run in worker processes, so this process started none itself; the sweep's
+    folder says which jobs started (make reproduce at the paper's scale said "nothing was written" here)."""
+    from plasticrl.cli import RUNNING, interrupted_lines
+    from plasticrl.faults import Interrupted
+
+    try:
+        RUNNING.update(sweep=tmp_path)
+        assert "before any job ran; nothing was written" in interrupted_lines(Interrupted(signal.SIGTERM), ["-m"])[0]
+        for job in ("cart_pole", "acrobot"):
+            (tmp_path / job / ".hydra").mkdir(parents=True)
+            (tmp_path / job / ".hydra" / "overrides.yaml").write_text("[]\n")
+        lines = interrupted_lines(Interrupted(signal.SIGTERM), ["-m", "task=cart_pole,acrobot"])
+    finally:
+        RUNNING.clear()
+    assert lines == [f"plasticrl: interrupted by SIGTERM; the sweep's jobs ran in the launcher's worker processes: 2 "
+                     f"job(s) of {tmp_path} started, each keeping its checkpoint and the tables it finished; the rerun "
+                     f"skips what finished and resumes the rest: plasticrl -m task=cart_pole,acrobot"]
+
+
 def test_a_sweep_job_another_process_runs_is_listed_as_running_not_finished(tmp_path):
     """Two commands on one sweep folder (``make study`` cells started side by side): the interrupted one must
     not list the other's job, still training, as finished."""

@@ -100,3 +100,20 @@ def test_reproduce_quick_full_budget(tmp_path, cli_env):
     res = plasticrl("+experiment=reproduce_quick", f"hydra.sweep.dir={sweep}", env=cli_env)
     assert res.returncode == 0, res.stderr[-3000:]
     _check_report(sweep)
+
+
+def test_a_profile_that_changes_the_task_runs_on_its_own_task(tmp_path):
+    """onehot3 gives cart pole three actions: the profile's cells are the plain `+reading=onehot3` run's, seed for
+    seed (they ran on the default's two-action task until session 13)."""
+    from plasticrl.api import compose_job, run_config
+
+    budget = ["evolution.generations=2", "evolution.trials=1", "optimizer.population=8", "evaluation.trials=2",
+              "evaluation.episodes=3", "evaluation.progress=false", "task.max_steps=300", "threads=1"]
+    run_config(compose_job(["+experiment=reproduce", "task=cart_pole", "agent.seeds=1", "agent.parts=[evolve]",
+                            "reproduction.profile=onehot3", *budget]), tmp_path / "rep")
+    run_config(compose_job(["task=cart_pole", "+reading=onehot3", *budget]), tmp_path / "plain")
+    prof = pd.read_parquet(tmp_path / "rep" / ".profile" / "s0" / "online.parquet")
+    plain = pd.read_parquet(tmp_path / "plain" / "online.parquet")
+    assert prof["return"].tolist() == plain["return"].tolist() and prof["steps"].tolist() == plain["steps"].tolist()
+    ev = pd.read_parquet(tmp_path / "rep" / ".profile" / "s0" / "evolution.parquet")
+    assert ev["best"].tolist() == pd.read_parquet(tmp_path / "plain" / "evolution.parquet")["best"].tolist()

@@ -73,7 +73,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     profile_jobs = {}
     if profile is not None and evolve_jobs:
         pcfg = OmegaConf.merge(cfg, reading_overlay(str(profile), "reproduction.profile"))
-        profile_jobs = {s: evolve.prepare(OmegaConf.merge(pcfg, {"seed": s}), task) for s in seeds}
+        ptask = build_task(pcfg.task, str(pcfg.observability))  # a reading may change the task (onehot3: 3 actions)
+        profile_jobs = {s: evolve.prepare(OmegaConf.merge(pcfg, {"seed": s}), ptask) for s in seeds}
         parts.insert(len(evolve_jobs) + parts.index(next(iter(evolve_jobs))), "profile")
     sarsa = {}
     for part in ("sarsa_full", "sarsa_partial", "sarsa_full_replacing"):

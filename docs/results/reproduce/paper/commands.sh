@@ -21,9 +21,10 @@ $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
 # then the command above. The state is checkpoints (numbers and JSON), the finished parts' parquet tables and rule
 # files, and each task's .hydra config: nothing that executes. When the run ends, inflight/ is removed and the
 # report, table2.csv, cost.csv and the figures are committed here instead.
-# Found at the end of session 13, not yet fixed: the profile part builds its evolve jobs on the default config's
+# Found at the end of session 13 and fixed then (the profile's task is built from its own config; test_reproduce
+# compares a profile cell with the plain +reading=onehot3 run): the profile part had built its evolve jobs on the default config's
 # task (agents/reproduce.py, `evolve.prepare(..., task)`), so a reading that changes the task itself (onehot3:
 # task.physics.n_actions=3) ran cart pole's profile with 2 actions. Its .profile/ cells (s0: test 12.4, Gen 0
-# 238.2, against the study's onehot3 s0: 40,012.8, Gen 0 350.0) are not the profile's; after the fix (build the
-# profile's task from its own config) remove inflight/cart_pole/.profile and rerun. NS seed 0 (CoSyNe) finished
+# 238.2, against the study's onehot3 s0: 40,012.8, Gen 0 350.0) are not the profile's: remove inflight/cart_pole/.profile
+# and rerun on the fixed code. NS seed 0 (CoSyNe) finished
 # equal to the study's cell: test -239.228, Gen 0 -334.5, best -227.19.

@@ -304,3 +304,44 @@ def test_part_costs_sum_the_runs_that_ran_a_part_and_refuse_what_is_not_a_log(tm
     (task_dir / "parts.csv").write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(ConfigError, match="parts.csv: not a parts log"):
         part_costs(tmp_path / "sweep")
+
+
+# --------------------------------------------------------------------------- the reproduction's README blocks
+
+
+def test_the_reproductions_readme_blocks_come_from_its_committed_csvs(tmp_path):
+    """README's "Where the reproduction stands" and its cost table are drawn from docs/results/reproduce/paper/'s
+    table2.csv and cost.csv: Table 2's task and agent order, the cells as median [min, max] (seeds), the paper's
+    number; every part's wall, the total, and the five-seed estimate computed here by hand."""
+    from plasticrl.report.docs import GENERATORS
+
+    d = tmp_path / "reproduce" / "paper"
+    d.mkdir(parents=True)
+    cols = ["task", "agent", "reading", "budget", "seeds", "median", "min", "max", "paper"]
+    pd.DataFrame([
+        ["cart_pole", "rule_profile", "onehot3", "10 x 100, cap 100000", 3, 40012.8, 16700.0, 63300.0, 100000.0],
+        ["cart_pole", "rule_final", "default", "10 x 100, cap 100000", 3, 353.8, 292.0, 398.0, 100000.0],
+        ["mountain_car", "sarsa_partial", "-", "cap 1000", 3, -151.7, -155.0, -149.0, -143.2],
+        ["mountain_car", "rule_gen0", "default", "10 x 100, cap 1000", 3, -170.0, -190.0, -160.0, -158.0],
+    ], columns=cols).to_csv(d / "table2.csv", index=False)
+    body = GENERATORS["reproduce/table2"](tmp_path).splitlines()[2:]  # below the header and its rule
+    assert [line.split("|")[1].strip() for line in body] == ["Mountain Car", "Mountain Car", "Cart Pole", "Cart Pole"]
+    assert "Gen 0" in body[0] and "SARSA (partial)" in body[1] and "per-task profile" in body[3]
+    assert "353.8 [292.0, 398.0] (3)" in body[2] and "default" in body[2] and "100k" in body[2]
+    assert "onehot3" in body[3] and "-143.2" in body[1].replace("−", "-")
+
+    walls = {("cart_pole", "evolve"): 1865.1, ("cart_pole", "evolve_s1"): 1089.5, ("cart_pole", "evolve_s2"): 1169.9,
+             ("cart_pole", "profile"): 12000.0, ("mountain_car", "evolve"): 60.0, ("mountain_car", "evolve_s1"): 40.0,
+             ("mountain_car", "evolve_s2"): 50.0, ("mountain_car", "sarsa_full"): 500.0}
+    pd.DataFrame([[t, p, 1, w] for (t, p), w in walls.items()], columns=["task", "part", "runs", "wall_s"]).to_csv(
+        d / "cost.csv", index=False)
+    text = GENERATORS["reproduce/cost"](tmp_path)
+    assert text.index("Mountain Car") < text.index("Cart Pole")  # Table 2's task order, not the file's
+    assert f"In all {sum(walls.values()) / 3600:.2f} core-hours" in text
+    more = 2 * (1169.9 + 12000.0 / 3) + 2 * 50.0  # two more seeds: the median cell and a third of the profile, per task
+    assert f"about {more / 3600:.1f} core-hours" in text
+    assert "profile 3.33 h" in text and "sarsa_full 8.3 min" in text
+
+    (d / "cost.csv").unlink()
+    with pytest.raises(ConfigError, match="cost.csv is missing"):
+        GENERATORS["reproduce/cost"](tmp_path)

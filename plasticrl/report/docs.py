@@ -20,8 +20,10 @@ from pathlib import Path
 import pandas as pd
 
 from .. import paper
+from ..errors import ConfigError
 from ..io import write_text
 from . import families, study
+from .common import duration
 from .study import choice_markdown, readings_markdown, readings_table
 from .tables import format_number, format_spread, to_markdown
 
@@ -163,7 +165,64 @@ def _cost(results: Path) -> str:
     return to_markdown(pd.DataFrame(rows))
 
 
+#: The committed run of ``make reproduce`` at the paper's scale (its report, ``table2.csv`` and ``cost.csv``),
+#: under ``docs/results/``.
+REPRODUCTION = Path("reproduce") / "paper"
+
+#: table2.csv's agents in the order the README lists them.
+REPRODUCED_AGENTS = ("rule_gen0", "rule_final", "rule_profile_gen0", "rule_profile", "rule_paper", "sarsa_partial", "sarsa_full",
+                     "sarsa_full_replacing")
+
+
+def _reproduction_csv(results: Path, name: str) -> pd.DataFrame:
+    path = Path(results) / REPRODUCTION / name
+    if not path.is_file():
+        raise ConfigError("report docs", f"{path} is missing: it is written by `python -m plasticrl.report redraw "
+                                         "outputs/reproduce/paper <dir>` when the reproduction has finished")
+    return pd.read_csv(path)
+
+
+def _table2_reproduced(results: Path) -> str:
+    """Table 2 as the committed ``make reproduce`` measured it (``table2.csv``): one row per task and agent, the
+    reading (``default`` for the uniform default, the preset of the labelled per-task profile), the budget, median
+    [min, max] over seeds, and the paper's number."""
+    t = _reproduction_csv(results, "table2.csv")
+    order = {a: i for i, a in enumerate(REPRODUCED_AGENTS)}
+    tasks = {k: i for i, k in enumerate(paper.TASKS)}
+    t = t.assign(_t=t["task"].map(tasks).fillna(len(tasks)), _a=t["agent"].map(order).fillna(len(order)))
+    rows = [{"Domain": paper.task_label(r.task), "agent": paper.agent_label(r.agent), "reading": r.reading,
+             "budget": "" if pd.isna(r.budget) else r.budget,
+             "ours: median [min, max] (seeds)": f"{format_spread(r.median, r.min, r.max, int(r.seeds))} ({int(r.seeds)})",
+             "paper": "" if pd.isna(r.paper) else format_number(r.paper, compact=True)}
+            for r in t.sort_values(["_t", "_a"]).itertuples(index=False)]
+    return to_markdown(pd.DataFrame(rows))
+
+
+def _cost_reproduced(results: Path) -> str:
+    """Each part's measured wall time in the committed ``make reproduce`` (``cost.csv``, summed over the runs of the
+    command that ran it), per task, and the evolved cells' cost per seed, from which more seeds are estimated."""
+    c = _reproduction_csv(results, "cost.csv")
+    tasks = {k: i for i, k in enumerate((*paper.TASKS, "mountain_car_vp"))}
+    rows, more = [], 0.0
+    for task, g in sorted(c.groupby("task"), key=lambda kv: tasks.get(kv[0], len(tasks))):
+        evolve = g[g["part"].str.match(r"^evolve(_s\d+)?$")]
+        per_seed = evolve["wall_s"].median() if len(evolve) else float("nan")
+        if len(evolve):  # two more seeds: the default's cells and, where there is one, the profile's
+            more += (5 - len(evolve)) * (per_seed + g.loc[g["part"] == "profile", "wall_s"].sum() / len(evolve))
+        rows.append({"task": paper.task_label(task),
+                     "parts (wall)": ", ".join(f"{r.part} {duration(r.wall_s)}" for r in g.itertuples(index=False)),
+                     "total": duration(g["wall_s"].sum()),
+                     "evolved cell per seed: median": "" if pd.isna(per_seed) else duration(per_seed)})
+    total = c["wall_s"].sum()
+    return (to_markdown(pd.DataFrame(rows)) + f"\nIn all {total / 3600:.2f} core-hours, each part on one thread. Five seeds "
+            f"instead would add about {more / 3600:.1f} core-hours (each task's median cell per seed, and its profile's "
+            "mean, for each seed added); a population parallelises over `evaluation.backend=ray` workers, so on n "
+            "cores a task's evolved cells take at best its hours over n.\n")
+
+
 GENERATORS = {
+    "reproduce/table2": _table2_reproduced,
+    "reproduce/cost": _cost_reproduced,
     "study/table2": _table2_study,
     "sarsa/index": _sarsa_index,
     "study/readings": lambda res: readings_markdown(study_cells(res)),

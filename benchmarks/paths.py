@@ -4,7 +4,8 @@
    ``evaluation.kernel=lanes`` against ``evaluation.kernel=scalar``: a wave of one job (target >= 0.9x).
 2. A population under a synchronous rule (``rule.update=sync``, ``state_reset=episode``,
    ``policy.output=onehot``): 200 rules U(-1, 1) x 1 trial x 10 episodes, mountain car and acrobot, 1 thread,
-   ``lanes`` against ``scalar`` (target on mountain car >= 2x).
+   ``lanes`` against ``scalar`` (target on mountain car >= 2x, under the default ``evaluation.math=libm``); then
+   the same under ``evaluation.math=portable`` (both kernels byte-identical under it too; information only).
 
 Variants are interleaved; each ratio is the median of per-repetition ratios; "same" says whether both
 gave byte-identical returns, steps and final weights.
@@ -71,18 +72,21 @@ def run(args) -> dict:
         warnings.simplefilter("ignore")
         srule = RuleSettings(update="sync", state_reset="episode", output="onehot")
     n_rules = 50 if quick else 200
-    for name in ("mountain_car", "acrobot"):
-        tk = plasticrl.make_task(name)
-        X = np.random.default_rng(0).uniform(-1.0, 1.0, (n_rules, srule.n_weights))
+    for math in ("libm", "portable"):
+        for name in ("mountain_car", "acrobot"):
+            tk = plasticrl.make_task(name)
+            X = np.random.default_rng(0).uniform(-1.0, 1.0, (n_rules, srule.n_weights))
 
-        def pop(kernel, tk=tk, X=X):
-            sim = Simulator(tk, srule, memo=False, kernel=kernel)
-            return lambda i: (lambda r: (int(r.steps.sum()), (r.returns, r.steps, r.final_weights)))(sim.run(X, 1, 10, seed=1 + i))
+            def pop(kernel, tk=tk, X=X, math=math):
+                sim = Simulator(tk, srule, memo=False, kernel=kernel, math=math)
+                return lambda i: (lambda r: (int(r.steps.sum()), (r.returns, r.steps, r.final_weights)))(sim.run(X, 1, 10, seed=1 + i))
 
-        a, b, ratio, same, oth = _pair(pop("lanes"), pop("scalar"), reps, budget)
-        out[f"sync_{name}"] = {"lanes": a, "scalar": b, "ratio": ratio, "same": same, "other_cpus": oth}
-        rows.append([f"sync, {n_rules} rules x 1 trial x 10 ep.", name, rate(a), rate(b), f"{ratio:.2f}x",
-                     "same" if same else "NO", others(oth), verdict(ratio >= TARGET_SYNC) if name == "mountain_car" else ""])
+            a, b, ratio, same, oth = _pair(pop("lanes"), pop("scalar"), reps, budget)
+            key = f"sync_{name}" + ("" if math == "libm" else f"_{math}")
+            out[key] = {"lanes": a, "scalar": b, "ratio": ratio, "same": same, "other_cpus": oth, "math": math}
+            label = f"sync, {n_rules} rules x 1 trial x 10 ep." + ("" if math == "libm" else f", math={math}")
+            target = verdict(ratio >= TARGET_SYNC) if name == "mountain_car" and math == "libm" else ""
+            rows.append([label, name, rate(a), rate(b), f"{ratio:.2f}x", "same" if same else "NO", others(oth), target])
     print(table(["workload", "task", "lanes (default) st/s", "scalar st/s", "lanes/scalar", "identical", "others", "target"],
                 rows, f"paths: Simulator.run on evaluation.kernel=lanes vs scalar, 1 thread (median of {reps} interleaved)"))
     print(f"  targets: one trial >= {TARGET_ONE_TRIAL}x, sync population on mountain car >= {TARGET_SYNC}x; {loads(out)}")

@@ -80,6 +80,43 @@ def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
         prepare(compose_cfg("task=mountain_car", *SMALL, "task.fitness.last=2")).run(out)
 
 
+def test_training_made_on_another_task_is_refused_though_the_config_is_the_same(tmp_path):
+    """Session 13's bug, in its shape: a job whose task was built otherwise than its config says (the profile's
+    cart pole with 2 actions under a config of 3). Its finished cell and its checkpoint are refused by the job
+    that builds the task right, naming the folder, and nothing there is overwritten; the same task, and a
+    checkpoint from before the task was recorded, resume to the same tables."""
+    from omegaconf import OmegaConf
+
+    from plasticrl.envs import build_task
+    from plasticrl.errors import ConfigError
+    from plasticrl.io import load_checkpoint, save_checkpoint
+
+    cfg = compose_cfg("task=cart_pole", *SMALL, "task.max_steps=60", *POLE)
+    two = build_task(cfg.task, "partial")
+    three = build_task(OmegaConf.merge(cfg.task, {"physics": {"n_actions": 3}}), "partial")
+    assert evolution.task_fingerprint(two) != evolution.task_fingerprint(three)
+    assert evolution.task_fingerprint(two) == evolution.task_fingerprint(build_task(cfg.task, "partial"))
+    out = tmp_path / "run"
+    evolution.prepare(cfg, two).run(out)
+    evo, online, rule = _tables(out)
+    files = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(ConfigError, match=r"^hydra.run.dir: .*run holds a checkpoint of training on another task"):
+        evolution.prepare(cfg, three).run(out)  # a finished cell
+    (out / "online.parquet").unlink()  # as if killed before testing: the checkpoint is what is left
+    with pytest.raises(ConfigError, match="another task"):
+        evolution.prepare(cfg, three).run(out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == {k: v for k, v in files.items() if k != "online.parquet"}
+
+    state = load_checkpoint(out / evolution.CHECKPOINT, "evolution")
+    assert state.pop("task") == evolution.task_fingerprint(two)
+    save_checkpoint(out / evolution.CHECKPOINT, state, "evolution")  # a checkpoint written before the entry
+    evolution.prepare(cfg, two).run(out)
+    evo2, online2, rule2 = _tables(out)
+    pd.testing.assert_frame_equal(evo, evo2)
+    pd.testing.assert_frame_equal(online, online2)
+    assert rule == rule2
+
+
 def test_best_ever_is_monotone_and_fitness_follows_section_3_5(tmp_path):
     cfg = compose_cfg("task=mountain_car", *SMALL)
     out = tmp_path / "run"

@@ -279,9 +279,40 @@ def config_hash(cfg: DictConfig) -> str:
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
-def resume_state(out: Path, chash: str) -> dict:
-    """The checkpoint state in ``out``, or a fresh one; refuses what is not ours or not this run's."""
+def task_fingerprint(task) -> str:
+    """A digest of the task the kernels simulate: its family, physics per level, schedule, step cap, observed
+    variables and their scaling, action count and reward scale (for a gymnasium task: its id, arguments,
+    observation, actions, caps and reward scale). Kept in the checkpoint, so that training made on another task
+    is refused even where the config is the same: a job whose code built the task otherwise (session 13's
+    per-task profile ran cart pole with 2 actions under a config that says 3, and its resumed checkpoints and
+    finished cells were taken as this run's)."""
+    from ..envs.family import FamilyHandle
+
+    if hasattr(task, "params"):  # our task families: exactly what the trial kernels read
+        p = task.params
+        family = p.family.name if isinstance(p.family, FamilyHandle) else int(p.family)
+        head = [family, int(p.block), int(p.max_steps), int(p.n_actions), float(p.reward_scale)]
+        arrays = (p.levels, p.obs_idx, p.obs_center, p.obs_half)
+    else:  # plasticrl.gym_task.GymTask
+        head = [str(task.id), repr(task.kwargs), int(task.n_actions), int(task.action_start), task.max_steps,
+                float(task.reward_scale), bool(task.learn_on_truncation)]
+        arrays = (task.obs_idx, task.obs_center, task.obs_half)
+    h = hashlib.sha256(json.dumps([str(task.name), int(task.n_synapses), *head]).encode())
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()[:16]
+
+
+_OTHER_TASK = "holds a checkpoint of training on another task (its physics, observation or actions differ from this run's)"
+
+
+def resume_state(out: Path, chash: str, task_fp: str | None = None) -> dict:
+    """The checkpoint state in ``out``, or a fresh one; refuses what is not ours or not this run's: other
+    settings (``chash``) or, where the checkpoint records one, another task (``task_fp``,
+    :func:`task_fingerprint`; checkpoints from before it resume as they did)."""
     fresh = {"hash": chash, "trial": 0, "opt": None, "calls": 0, "rows": [], "gen0": [], "best": []}
+    if task_fp is not None:
+        fresh["task"] = task_fp
     if (out / "checkpoint.pkl").exists():  # an old or foreign format: never read
         raise ConfigError("hydra.run.dir", f"{out} holds a checkpoint.pkl, which plasticrl never reads; choose another run directory")
     path = out / CHECKPOINT
@@ -290,18 +321,29 @@ def resume_state(out: Path, chash: str) -> dict:
     state = load_checkpoint(path, "evolution")
     if not isinstance(state, dict) or state.get("hash") != chash:
         raise ConfigError("hydra.run.dir", f"{out} holds a checkpoint of a run with other settings; choose another run directory")
+    if task_fp is not None:
+        if state.setdefault("task", task_fp) != task_fp:
+            raise ConfigError("hydra.run.dir", f"{out} {_OTHER_TASK}; choose another run directory")
     return state
 
 
-def finished_run(out: Path, run: str) -> Result | None:
+def finished_run(out: Path, run: str, task_fp: str | None = None) -> Result | None:
     """The tables of a run that already finished in ``out`` with the same settings (its ``run`` id), or None.
 
     So rerunning a command, or a sweep such as ``make study``, skips what is done; a run whose test
     settings changed has another id and is tested again (training resumes from its finished checkpoint).
+    Finished tables whose checkpoint records another task (``task_fp``) are refused, not taken.
     """
     paths = [out / "online.parquet", out / "evolution.parquet"]
     if not all(p.exists() for p in paths):
         return None
+    if task_fp is not None and (out / CHECKPOINT).exists():
+        try:
+            recorded = load_checkpoint(out / CHECKPOINT, "evolution").get("task", task_fp)
+        except ConfigError:  # a damaged checkpoint beside finished tables: the tables stand, as before
+            recorded = task_fp
+        if recorded != task_fp:
+            raise ConfigError("hydra.run.dir", f"{out} {_OTHER_TASK}; choose another run directory")
     online, evo = (read_table(p) for p in paths)
     if "run" not in online or set(online["run"].astype(str)) != {run}:
         return None
@@ -332,15 +374,16 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     require(target is None or (isinstance(target, (int, float)) and not isinstance(target, bool) and np.isfinite(target)),
             "evolution.target", f"must be a finite number or null (never stop early), got {target!r}")
     chash = config_hash(cfg)
+    task_fp = task_fingerprint(task)
 
     def run(out: Path) -> Result:
-        done = finished_run(out, spec.run)
+        done = finished_run(out, spec.run, task_fp)
         if done is not None:
             return done
         sim = make_simulator(cfg, task, rule)
         backend = make_backend(cfg, sim)
         ckpt_path = out / CHECKPOINT
-        state = resume_state(out, chash)
+        state = resume_state(out, chash, task_fp)
         lines = []
         t_start, kernel_s = time.perf_counter(), 0.0
         total = n_evo * n_gen

@@ -28,3 +28,13 @@ $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
 # 238.2, against the study's onehot3 s0: 40,012.8, Gen 0 350.0) are not the profile's: remove inflight/cart_pole/.profile
 # and rerun on the fixed code. NS seed 0 (CoSyNe) finished
 # equal to the study's cell: test -239.228, Gen 0 -334.5, best -227.19.
+# Session 14, on the same machine as session 13 (its outputs/ still there), resumed from a worktree of 32278ab. Found:
+# session 13 had removed the wrong profile cells from inflight/ but not from this machine's outputs/, so the resumed
+# run took .profile/s0 and s1 (2-action cart pole, Gen 0 238.1 / 243.8) as finished, and .profile/s2, whose
+# checkpoint held trials 0-4 trained on 2 actions, finished its trials 5-9 on 3 actions (generation 0 of trials 0-4:
+# 169.0, 209.0, 155.0, 244.2, 176.6 against 201.47, 120.73, 1229.07, 803.6, 494.73 on the fixed code, trials 5-9
+# equal; /work/runs/g0/gen0.py). All three and profile/online.parquet were removed (kept aside, not committed) and
+# the profile reruns from the start; the profile row it had logged in parts.csv (985.4 s: s2's mixed run) was removed
+# too, so cost.csv counts only the rerun. b979705 makes such a cell impossible to take: a checkpoint records a digest of the
+# task the kernels simulate and a finished cell or checkpoint of another task is refused.
+# The profile's seed 0 rerun from the start equals the study's onehot3 seed 0: Gen 0 349.963, test 40,012.755.

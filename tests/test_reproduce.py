@@ -6,6 +6,7 @@ import sys
 import pandas as pd
 import pytest
 
+from plasticrl import paper
 from plasticrl.paper import TABLE2
 
 from .conftest import compose_cfg, plasticrl
@@ -72,6 +73,17 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     assert csv.loc[("acrobot", "sarsa_full"), ["reading", "budget"]].tolist() == ["-", "cap 200"]
     assert csv.loc[("acrobot", "rule_final"), "median"] == runs.loc[("acrobot", "rule_final"), "median"]
     assert csv.loc[("cart_pole", "rule_final"), "paper"] == TABLE2["cart_pole"]["rule_final"]
+    # table2_seeds.csv: each seed's value, as computed here from that seed's own online table
+    seeds = pd.read_csv(sweep / "table2_seeds.csv")
+    final = seeds[(seeds["task"] == "acrobot") & (seeds["agent"] == "rule_final")].set_index("seed")
+    assert sorted(final.index) == [0, 1, 2] and set(final["reading"]) == {"default"} and set(final["trials"]) == {2}
+    for s, folder in ((0, "evolve"), (1, "evolve_s1"), (2, "evolve_s2")):
+        o = pd.read_parquet(sweep / "acrobot" / folder / "online.parquet")
+        o = o[o["agent"] == "rule_final"].sort_values(["trial", "episode"])
+        mine = o.groupby("trial")["return"].apply(lambda r: r.tail(paper.last_episodes("acrobot")).mean()).mean()
+        assert final.loc[s, "value"] == pytest.approx(mine, rel=1e-12)
+    assert final["value"].median() == pytest.approx(csv.loc[("acrobot", "rule_final"), "median"], rel=1e-12)
+    assert set(seeds.loc[seeds["agent"] == "rule_profile", "reading"]) == {"bias_first"}
     # each part's wall time: parts.csv per task, summed into cost.csv and the report's cost section
     parts = pd.read_csv(sweep / "acrobot" / "parts.csv")
     assert parts["part"].tolist() == ["evolve", "evolve_s1", "evolve_s2", "profile", "paper", "sarsa_full",

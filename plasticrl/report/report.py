@@ -11,7 +11,8 @@ Files written into ``out_dir``:
   (if the online table has ``ns_mountain_car``), ``figure2b.png`` (if a
   generalisation table is given);
 * ``table2.parquet``, ``per_trial_means.parquet``, from :func:`redraw` ``table2.csv`` (one row per cell with
-  its reading and budget: :func:`table2_csv`) and, where the runs logged their parts' wall times (``parts.csv``
+  its reading and budget: :func:`table2_csv`), ``table2_seeds.csv`` (each run's value: :func:`table2_seeds`) and,
+  where the runs logged their parts' wall times (``parts.csv``
   of ``agent=reproduce``), ``cost.csv`` (:func:`part_costs`); with a Table 1 input,
   ``table1_comparison.parquet`` (names differ from the inputs so a report
   written inside a run folder never shadows them in a later :func:`redraw`).
@@ -33,6 +34,7 @@ from plasticrl.errors import ConfigError
 from .. import paper
 from . import figures
 from ..io import PARTS_LOG, read_parts_log, write_parquet
+from ..stats import run_values
 from ..provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
 from .common import duration, gap as relative_gap, header, write_csv, write_markdown
 from .tables import (
@@ -415,18 +417,42 @@ def task_budgets(online_paths: Iterable[Path], evolution_df: pd.DataFrame | None
     return out
 
 
-def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str, Mapping]) -> pd.DataFrame:
-    """Table 2 as ``table2.csv`` (:data:`TABLE2_CSV_COLUMNS`): one row per (task, agent) of :func:`table2_long`;
-    ``reading`` is the per-task profile's preset for the profile's agents, ``default`` for the other rules (the
-    uniform default), ``-`` for SARSA; ``seeds`` the runs pooled in the cell."""
+#: ``table2_seeds.csv``'s columns: each run's (seed's) Table 2 value, from which ``table2.csv``'s cells are pooled.
+TABLE2_SEEDS_COLUMNS = ("task", "agent", "reading", "seed", "run", "trials", "value")
+
+
+def _readings(online_df: pd.DataFrame):
+    """``reading(task, agent)``: the per-task profile's preset for the profile's agents (the online table's
+    ``reading`` column), ``default`` for the other rules (the uniform default), ``-`` for SARSA."""
     profile = {}
     if "reading" in online_df.columns:
         rows = online_df.dropna(subset=["reading"]).astype({"task": str, "reading": str})
         profile = rows.groupby("task")["reading"].first().to_dict()
+    return lambda task, agent: (profile.get(task, "?") if agent.startswith("rule_profile")
+                                else ("-" if agent.startswith("sarsa") else "default"))
+
+
+def table2_seeds(online_df: pd.DataFrame) -> pd.DataFrame:
+    """``table2_seeds.csv`` (:data:`TABLE2_SEEDS_COLUMNS`): one row per (task, agent, run) with that run's Table 2
+    value (:func:`plasticrl.stats.run_values`), so that a committed cell can be compared seed by seed with
+    another command's run of the same settings."""
+    values = run_values(online_df).astype({"task": str, "agent": str})
+    reading = _readings(online_df)
+    values["reading"] = [reading(t, a) for t, a in zip(values["task"], values["agent"])]
+    for c in ("seed", "run"):
+        if c not in values:
+            values[c] = pd.NA
+    return values[list(TABLE2_SEEDS_COLUMNS)].sort_values(["task", "agent", "seed"], kind="stable").reset_index(drop=True)
+
+
+def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str, Mapping]) -> pd.DataFrame:
+    """Table 2 as ``table2.csv`` (:data:`TABLE2_CSV_COLUMNS`): one row per (task, agent) of :func:`table2_long`;
+    ``reading`` as :func:`_readings` gives it; ``seeds`` the runs pooled in the cell."""
+    reading_of = _readings(online_df)
     records = []
     for r in long.itertuples(index=False):
         task, agent = str(r.task), str(r.agent)
-        reading = profile.get(task, "?") if agent.startswith("rule_profile") else ("-" if agent.startswith("sarsa") else "default")
+        reading = reading_of(task, agent)
         b = budgets.get(task, {})
         records.append({"task": task, "agent": agent, "reading": reading,
                         "budget": b.get("evolved" if agent in EVOLVED_AGENTS else "other", ""),
@@ -499,4 +525,5 @@ def redraw(
         roots = _expand(run_dirs_or_glob)
         budgets = task_budgets(inputs["online"], tables["evolution"], roots[0] if len(roots) == 1 else Path("/"))
         write_csv(table2_csv(long, tables["online"], budgets), Path(out_dir) / "table2.csv", index=False)
+        write_csv(table2_seeds(tables["online"]), Path(out_dir) / "table2_seeds.csv", index=False)
     return report

@@ -10,8 +10,9 @@ mountain car, acrobot, cart pole and NS mountain car. Per task, ONE thread: the 
 population steps/s, each ratio the median of the per-repetition ratios to the scalar kernel. "same" says
 whether the exact lanes kernel's returns, steps, final weights and tie logs are byte-identical to the
 scalar kernel's. Then the 2-thread scaling of the lanes kernel (8 lanes) on mountain car, interleaved
-with its 1-thread run. Targets on mountain car (PASS/MISS, information only): lanes >= 1.6x, lanes_fast
->= 2.5x the scalar kernel per core.
+with its 1-thread run. Targets (PASS/MISS, information only): at 8 lanes issue 21's per task
+(:data:`TARGETS_8`); at 4 and 16 lanes on mountain car lanes >= 1.6x, lanes_fast >= 2.5x the scalar kernel
+per core.
 
     .venv/bin/python benchmarks/lanes.py [--quick] [--reps N] [--json out.json]
 """
@@ -30,6 +31,9 @@ from harness import ROOT, TASKS, others, rate, set_threads, table, timed, verdic
 TARGET_LANES = 1.6  # mountain car, lanes / scalar, one thread
 TARGET_FAST = 2.5  # mountain car, lanes_fast / scalar, one thread
 WIDTHS = (4, 8, 16)
+#: Issue 21's must-hold at 8 lanes, per task: (exact lanes, lanes_fast) / the scalar kernel under libm, one thread
+#: (the ratios main had when the issue was filed, on the CPU of that session).
+TARGETS_8 = {"mountain_car": (2.8, 4.8), "acrobot": (1.46, 3.8), "cart_pole": (1.5, 3.7), "ns_mountain_car": (2.7, 4.6)}
 
 
 def _workload(name: str, n_rules: int, seed: int = 0):
@@ -107,7 +111,10 @@ def run(args) -> dict:
                      "other_cpus": oth, "steps": int(ref[1].sum())}
         for k in fns:
             target = None
-            if name == "mountain_car" and k.startswith("lanes"):
+            if k in ("lanes8", "fast8") and name in TARGETS_8:
+                target = TARGETS_8[name][k == "fast8"]
+                out.setdefault("targets_8", {})[f"{name}_{k}"] = bool(ratio[k] >= target)
+            elif name == "mountain_car" and k.startswith("lanes"):
                 target = TARGET_LANES
             elif name == "mountain_car" and k.startswith("fast"):
                 target = TARGET_FAST
@@ -123,7 +130,9 @@ def run(args) -> dict:
     print(table(["task", "kernel", "steps/s/core", "vs scalar", "vs scalar_portable", "identical", "others", "target"], rows,
                 f"lanes: {n_rules} rules U(-1,1) x 1 trial x {E} episodes, Eq. 3, partial observability, 1 thread "
                 f"(median of {reps} interleaved repetitions)"))
-    print(f"  targets on mountain car: lanes >= {TARGET_LANES}x, lanes_fast >= {TARGET_FAST}x the scalar kernel per core;"
+    print("  targets at 8 lanes (issue 21: main's ratios when it was filed, on that session's CPU), vs scalar: "
+          + "; ".join(f"{t} {a}x / fast {b}x" for t, (a, b) in TARGETS_8.items()))
+    print(f"  targets on mountain car at 4 and 16 lanes: lanes >= {TARGET_LANES}x, lanes_fast >= {TARGET_FAST}x the scalar kernel per core;"
           f" load average before {tuple(round(x, 2) for x in out['load_before'])}, after {tuple(round(x, 2) for x in os.getloadavg())}")
 
     # 2-thread scaling of the lanes kernel on mountain car

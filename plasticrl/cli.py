@@ -413,7 +413,7 @@ def interrupted_lines(sig: Interrupted, argv: list[str]) -> list[str]:
             return [f"plasticrl: interrupted by {sig.name} before any job ran; nothing was written; run again: {command}"]
         # a launcher's worker processes ran the jobs (hydra/launcher=local): this process cannot tell which finished
         return [f"plasticrl: interrupted by {sig.name}; the sweep's jobs ran in the launcher's worker processes: "
-                f"{len(started)} job(s) of {sweep} started, each keeping its checkpoint and the tables it finished; "
+                f"{len(started)} job folder(s) in {sweep} (this run's and any earlier run's), each keeping its checkpoint and the tables it finished; "
                 f"the rerun skips what finished and resumes the rest: {command}"]
     head = f"plasticrl: interrupted by {sig.name}; the generation or test chunk in progress was dropped, "
     kept = f"everything finished is kept in {out}" + (" (checkpoint.npz: the last finished generation)"

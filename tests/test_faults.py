@@ -134,7 +134,7 @@ def test_a_signal_while_a_launchers_workers_run_the_jobs_does_not_say_nothing_wa
     finally:
         RUNNING.clear()
     assert lines == [f"plasticrl: interrupted by SIGTERM; the sweep's jobs ran in the launcher's worker processes: 2 "
-                     f"job(s) of {tmp_path} started, each keeping its checkpoint and the tables it finished; the rerun "
+                     f"job folder(s) in {tmp_path} (this run's and any earlier run's), each keeping its checkpoint and the tables it finished; the rerun "
                      f"skips what finished and resumes the rest: plasticrl -m task=cart_pole,acrobot"]
 
 

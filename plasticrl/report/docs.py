@@ -169,9 +169,8 @@ def _cost(results: Path) -> str:
 #: under ``docs/results/``.
 REPRODUCTION = Path("reproduce") / "paper"
 
-#: table2.csv's agents in the order the README lists them.
-REPRODUCED_AGENTS = ("rule_gen0", "rule_final", "rule_profile_gen0", "rule_profile", "rule_paper", "sarsa_partial", "sarsa_full",
-                     "sarsa_full_replacing")
+#: ``agent.seeds`` of ``make reproduce`` (conf/agent/reproduce.yaml), from which the cost block estimates.
+FULL_SEEDS = 5
 
 
 def _reproduction_csv(results: Path, name: str) -> pd.DataFrame:
@@ -187,7 +186,7 @@ def _table2_reproduced(results: Path) -> str:
     reading (``default`` for the uniform default, the preset of the labelled per-task profile), the budget, median
     [min, max] over seeds, and the paper's number."""
     t = _reproduction_csv(results, "table2.csv")
-    order = {a: i for i, a in enumerate(REPRODUCED_AGENTS)}
+    order = {a: i for i, a in enumerate(paper.AGENTS + paper.EXTRA_AGENTS)}  # table2_long's order
     tasks = {k: i for i, k in enumerate(paper.TASKS)}
     t = t.assign(_t=t["task"].map(tasks).fillna(len(tasks)), _a=t["agent"].map(order).fillna(len(order)))
     rows = [{"Domain": paper.task_label(r.task), "agent": paper.agent_label(r.agent), "reading": r.reading,
@@ -207,15 +206,15 @@ def _cost_reproduced(results: Path) -> str:
     for task, g in sorted(c.groupby("task"), key=lambda kv: tasks.get(kv[0], len(tasks))):
         evolve = g[g["part"].str.match(r"^evolve(_s\d+)?$")]
         per_seed = evolve["wall_s"].median() if len(evolve) else float("nan")
-        if len(evolve):  # two more seeds: the default's cells and, where there is one, the profile's
-            more += (5 - len(evolve)) * (per_seed + g.loc[g["part"] == "profile", "wall_s"].sum() / len(evolve))
+        if len(evolve):  # the seeds short of FULL_SEEDS: the default's cells and, where there is one, the profile's
+            more += max(FULL_SEEDS - len(evolve), 0) * (per_seed + g.loc[g["part"] == "profile", "wall_s"].sum() / len(evolve))
         rows.append({"task": paper.task_label(task),
                      "parts (wall)": ", ".join(f"{r.part} {duration(r.wall_s)}" for r in g.itertuples(index=False)),
                      "total": duration(g["wall_s"].sum()),
                      "evolved cell per seed: median": "" if pd.isna(per_seed) else duration(per_seed)})
     total = c["wall_s"].sum()
-    return (to_markdown(pd.DataFrame(rows)) + f"\nIn all {total / 3600:.2f} core-hours, each part on one thread. Five seeds "
-            f"instead would add about {more / 3600:.1f} core-hours (each task's median cell per seed, and its profile's "
+    return (to_markdown(pd.DataFrame(rows)) + f"\nIn all {total / 3600:.2f} core-hours, each part on one thread. {FULL_SEEDS} seeds "
+            f"would add about {more / 3600:.1f} core-hours (each task's median cell per seed, and its profile's "
             "mean, for each seed added); a population parallelises over `evaluation.backend=ray` workers, so on n "
             "cores a task's evolved cells take at best its hours over n.\n")
 

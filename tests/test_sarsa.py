@@ -171,6 +171,52 @@ def test_one_and_two_threads_identical():
     assert np.array_equal(one[0], two[0]) and np.array_equal(one[1], two[1])
 
 
+def test_trials_in_chunks_equal_one_run_and_a_stopped_test_resumes_from_its_saved_chunks(tmp_path, monkeypatch):
+    """Cart pole's SARSA test (30 x 1000 episodes at the 100,000-step cap) takes hours: it runs in chunks of
+    trials, each saved, and a rerun starts after them. The chunks are compared with one uninterrupted run."""
+    import pandas as pd
+
+    import plasticrl.agents.sarsa as agent_sarsa
+    from plasticrl.agents.common import CHUNKS_KEY, TestSpec
+    from plasticrl.io import online_frame
+
+    task, s = task_and_settings("mountain_car", "partial")
+    whole = run_sarsa(task, s, 4, 15, seed=3)
+    parts = [run_sarsa(task, s, 2, 15, seed=3, first_trial=f) for f in (0, 2)]
+    for i in (0, 1):
+        assert np.array_equal(whole[i], np.concatenate([p[i] for p in parts]))
+    expect = online_frame("sarsa_partial", task.name, whole[0][:3], whole[1][:3], seed=3, run="r")
+
+    spec = TestSpec(trials=3, episodes=15, last=5, seed=3, progress=False, run="r")
+    scratch = tmp_path / ".partial"
+    calls = []
+    real = agent_sarsa.run_sarsa
+
+    def stops_after_one_chunk(*args, **kw):
+        if calls:
+            raise KeyboardInterrupt  # what a signal does between two chunks
+        calls.append(kw["first_trial"])
+        return real(*args, **kw)
+
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)  # one trial per chunk
+        monkeypatch.setattr(agent_sarsa, "run_sarsa", stops_after_one_chunk)
+        with pytest.raises(KeyboardInterrupt):
+            agent_sarsa.sarsa_online(task, s, spec, 1_000_000, "sarsa_partial", scratch=scratch)
+        assert sorted(p.name for p in scratch.iterdir()) == [CHUNKS_KEY.format(label="sarsa_partial"), "sarsa_partial_trials_0_1.parquet"]
+        monkeypatch.setattr(agent_sarsa, "run_sarsa", lambda *a, **kw: calls.append(kw["first_trial"]) or real(*a, **kw))
+        df = agent_sarsa.sarsa_online(task, s, spec, 1_000_000, "sarsa_partial", scratch=scratch)
+        assert calls == [0, 1, 2]  # the rerun ran trials 1 and 2 only
+        pd.testing.assert_frame_equal(df, expect, check_categorical=False)
+        saved = {p.name: p.read_bytes() for p in scratch.iterdir()}
+        with pytest.raises(ConfigError, match=r"^hydra.run.dir: .*holds test chunks made with other settings"):
+            agent_sarsa.sarsa_online(task, {**s, "alpha": 0.3}, spec, 1_000_000, "sarsa_partial", scratch=scratch)
+        assert {p.name: p.read_bytes() for p in scratch.iterdir()} == saved  # nothing mixed in or overwritten
+    finally:
+        numba.set_num_threads(before)
+
+
 # --------------------------------------------------------------------------- settings
 
 

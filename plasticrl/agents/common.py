@@ -147,6 +147,83 @@ def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None
                      math=str(OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH)))
 
 
+def task_fingerprint(task) -> str:
+    """A digest of the task the kernels simulate: its family, physics per level, schedule, step cap, observed
+    variables and their scaling, action count and reward scale (for a gymnasium task: its id, arguments,
+    observation, actions, caps and reward scale). Kept in the checkpoint, so that training made on another task
+    is refused even where the config is the same: a job whose code built the task otherwise (session 13's
+    per-task profile ran cart pole with 2 actions under a config that says 3, and its resumed checkpoints and
+    finished cells were taken as this run's)."""
+    from ..envs.family import FamilyHandle
+
+    if hasattr(task, "params"):  # our task families: exactly what the trial kernels read
+        p = task.params
+        family = p.family.name if isinstance(p.family, FamilyHandle) else int(p.family)
+        head = [family, int(p.block), int(p.max_steps), int(p.n_actions), float(p.reward_scale)]
+        arrays = (p.levels, p.obs_idx, p.obs_center, p.obs_half)
+    else:  # plasticrl.gym_task.GymTask
+        head = [str(task.id), repr(task.kwargs), int(task.n_actions), int(task.action_start), task.max_steps,
+                float(task.reward_scale), bool(task.learn_on_truncation)]
+        arrays = (task.obs_idx, task.obs_center, task.obs_half)
+    h = hashlib.sha256(json.dumps([str(task.name), int(task.n_synapses), *head]).encode())
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()[:16]
+
+
+#: The file in a test phase's scratch folder that names the settings its chunks of one agent were made with.
+CHUNKS_KEY = "{label}_chunks.json"
+
+
+def _claim_scratch(scratch: Path, label: str, key: list) -> None:
+    """Make ``scratch`` hold chunks of ``label`` made with these settings only: chunks made with others are
+    refused (one line), never mixed in. Chunks from before the key file are taken as they are."""
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = scratch / CHUNKS_KEY.format(label=label)
+    if path.exists():
+        try:
+            recorded = json.loads(path.read_text()).get("key")
+        except (ValueError, AttributeError, OSError):
+            recorded = None
+        if recorded != digest:
+            raise ConfigError("hydra.run.dir", f"{scratch} holds test chunks made with other settings (or an unreadable "
+                                               f"{path.name}); remove that folder to test again from the start")
+        return
+    scratch.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"key": digest}) + "\n")
+    tmp.replace(path)
+
+
+def run_in_chunks(label: str, task, spec: "TestSpec", chunk: int, trials: Callable, scratch: Path | None = None,
+                  key: list | None = None) -> pd.DataFrame:
+    """The online table of ``spec.trials`` trials, ``trials(start, n) -> (returns[n, E], steps[n, E])``
+    called on chunks of ``chunk`` trials, with progress. ``trials`` must make trial ``k`` the same whatever
+    the chunk (its own random stream). With ``scratch``, each finished chunk is saved there and a rerun
+    starts after the chunks it finds; ``key`` (the settings the numbers depend on) is recorded beside them
+    and a folder made with another key is refused."""
+    if scratch is not None:
+        # trial k's numbers depend on these, not on the number of trials or the chunking (a chunk's file names its trials)
+        _claim_scratch(scratch, label, [label, task_fingerprint(task), int(spec.episodes), int(spec.seed), *(key or [])])
+    frames = []
+    prog = Progress(f"testing {label} on {task.name}: trials", spec.trials, spec.progress)
+    for start in range(0, spec.trials, chunk):
+        n = min(chunk, spec.trials - start)
+        saved = scratch / f"{label}_trials_{start}_{n}.parquet" if scratch is not None else None
+        if saved is not None and saved.exists():
+            frames.append(read_table(saved))
+            continue
+        returns, steps = trials(start, n)
+        frames.append(online_frame(label, task.name, returns, steps, first_trial=start, seed=spec.seed, run=spec.run))
+        if saved is not None:
+            write_parquet(frames[-1], saved)
+        prog.update(start + n)
+    df = pd.concat(frames, ignore_index=True)
+    for col in ("agent", "task", "run"):
+        df[col] = df[col].astype("category")
+    return df
+
+
 def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,
                    scratch: Path | None = None) -> pd.DataFrame:
     """Test one rule for ``spec.trials`` trials, in chunks of trials so that progress can be shown.
@@ -161,23 +238,14 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
 
     chunk = chunk or (spec.trials if sim.memo else max(1, numba.get_num_threads()))
     w = np.asarray(weights, dtype=np.float64)[None, :]
-    frames = []
-    prog = Progress(f"testing {label} on {sim.task.name}: trials", spec.trials, spec.progress)
-    for start in range(0, spec.trials, chunk):
-        n = min(chunk, spec.trials - start)
-        saved = scratch / f"{label}_trials_{start}_{n}.parquet" if scratch is not None else None
-        if saved is not None and saved.exists():
-            frames.append(read_table(saved))
-            continue
+    key = [label, task_fingerprint(sim.task), repr(sim.rule), str(getattr(sim, "math", "")),
+           hashlib.sha256(w.tobytes()).hexdigest()]
+
+    def trials(start, n):
         ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)
-        frames.append(online_frame(label, sim.task.name, ro.returns[0], ro.steps[0], first_trial=start, seed=spec.seed, run=spec.run))
-        if saved is not None:
-            write_parquet(frames[-1], saved)
-        prog.update(start + n)
-    df = pd.concat(frames, ignore_index=True)
-    for col in ("agent", "task", "run"):
-        df[col] = df[col].astype("category")
-    return df
+        return ro.returns[0], ro.steps[0]
+
+    return run_in_chunks(label, sim.task, spec, chunk, trials, scratch, key)
 
 
 run_test_phase.__test__ = False

@@ -51,7 +51,8 @@ from ..progress import Progress
 from ..rng import stream_seed
 from ..branches import expected_returns
 from ..simulate import DEFAULT_MATH, Simulator
-from .common import Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from .common import (Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, task_fingerprint,
+                     test_spec)
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}
 #: The config nodes that shape training: a checkpoint resumes only under the same values.
@@ -277,30 +278,6 @@ def config_hash(cfg: DictConfig) -> str:
     if OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH) != DEFAULT_MATH:  # libm's checkpoints resume as before
         keep["math"] = str(OmegaConf.select(cfg, "evaluation.math"))
     return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-def task_fingerprint(task) -> str:
-    """A digest of the task the kernels simulate: its family, physics per level, schedule, step cap, observed
-    variables and their scaling, action count and reward scale (for a gymnasium task: its id, arguments,
-    observation, actions, caps and reward scale). Kept in the checkpoint, so that training made on another task
-    is refused even where the config is the same: a job whose code built the task otherwise (session 13's
-    per-task profile ran cart pole with 2 actions under a config that says 3, and its resumed checkpoints and
-    finished cells were taken as this run's)."""
-    from ..envs.family import FamilyHandle
-
-    if hasattr(task, "params"):  # our task families: exactly what the trial kernels read
-        p = task.params
-        family = p.family.name if isinstance(p.family, FamilyHandle) else int(p.family)
-        head = [family, int(p.block), int(p.max_steps), int(p.n_actions), float(p.reward_scale)]
-        arrays = (p.levels, p.obs_idx, p.obs_center, p.obs_half)
-    else:  # plasticrl.gym_task.GymTask
-        head = [str(task.id), repr(task.kwargs), int(task.n_actions), int(task.action_start), task.max_steps,
-                float(task.reward_scale), bool(task.learn_on_truncation)]
-        arrays = (task.obs_idx, task.obs_center, task.obs_half)
-    h = hashlib.sha256(json.dumps([str(task.name), int(task.n_synapses), *head]).encode())
-    for a in arrays:
-        h.update(np.ascontiguousarray(a).tobytes())
-    return h.hexdigest()[:16]
 
 
 _OTHER_TASK = "holds a checkpoint of training on another task (its physics, observation or actions differ from this run's)"

@@ -123,7 +123,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
             elif part in sarsa:
                 if not done:
                     t, s = sarsa[part]
-                    write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part), d / "online.parquet")
+                    write_parquet(sarsa_online(t, s, spec, int(cfg.agent.memory), part, scratch=d / ".partial"), d / "online.parquet")
+                    shutil.rmtree(d / ".partial", ignore_errors=True)
                 df = read_table(d / "online.parquet")
                 lines.append(summary_line(df, task.name, part, spec.last, PAPER_COLUMN_FOR_AGENT.get(part, part)))
             elif part == "generalisation":

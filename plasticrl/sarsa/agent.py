@@ -314,11 +314,12 @@ def run_trial(task, agent, n_episodes, seed, returns, steps):
 
 
 @njit(parallel=True, cache=True)
-def run_sarsa_trials(task, agent, n_trials, n_episodes, seed, returns, steps, ok):
-    """``n_trials`` independent trials (``prange``); trial ``k`` uses ``stream_seed(seed, 0, k)``;
+def run_sarsa_trials(task, agent, n_trials, n_episodes, seed, first_trial, returns, steps, ok):
+    """``n_trials`` independent trials (``prange``), numbered from ``first_trial``: trial ``first_trial + k``
+    uses ``stream_seed(seed, 0, first_trial + k)``, so a run split into chunks of trials equals one run;
     ``ok[k]`` is False if its collision-free table ran out of slots."""
     for k in prange(n_trials):
-        ok[k] = run_trial(task, agent, n_episodes, stream_seed(seed, 0, k), returns[k], steps[k])
+        ok[k] = run_trial(task, agent, n_episodes, stream_seed(seed, 0, first_trial + k), returns[k], steps[k])
 
 
 # --------------------------------------------------------------------------- Python face
@@ -408,8 +409,9 @@ class SarsaSettings:
 
 
 def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, seed: int,
-              memory: int = DEFAULT_MEMORY):
-    """SARSA(lambda) on ``task``: ``(returns[T, E] float64, steps[T, E] int64)``.
+              memory: int = DEFAULT_MEMORY, first_trial: int = 0):
+    """SARSA(lambda) on ``task``: ``(returns[T, E] float64, steps[T, E] int64)`` of trials ``first_trial``,
+    ..., ``first_trial + T - 1`` (each its own random stream of ``seed``: chunks of trials equal one run).
 
     ``settings``: Table 3's keys ``alpha, gamma, lambda_, epsilon, tilings, intervals, window`` and, for
     ``window = 1``, ``window_action`` (default true). Observability comes with ``task`` (its ``obs_idx``).
@@ -419,11 +421,12 @@ def run_sarsa(task: Task, settings: Mapping, n_trials: int, n_episodes: int, see
     require(isinstance(n_trials, (int, np.integer)) and n_trials >= 1, "evaluation.trials", f"must be an integer >= 1, got {n_trials!r}")
     require(isinstance(n_episodes, (int, np.integer)) and n_episodes >= 1, "evaluation.episodes", f"must be an integer >= 1, got {n_episodes!r}")
     require(isinstance(memory, (int, np.integer)) and 1 <= memory <= 2**31 - 1, "agent.memory", f"must be an integer in [1, 2^31 - 1], got {memory!r}")
+    require(isinstance(first_trial, (int, np.integer)) and first_trial >= 0, "first_trial", f"must be an integer >= 0, got {first_trial!r}")
     returns = np.zeros((int(n_trials), int(n_episodes)))
     steps = np.zeros((int(n_trials), int(n_episodes)), dtype=np.int64)
     ok = np.ones(int(n_trials), dtype=np.bool_)
     run_sarsa_trials(task.params, s.params(memory), int(n_trials), int(n_episodes), np.uint64(int(seed) % 2**64),
-                     returns, steps, ok)
+                     np.int64(first_trial), returns, steps, ok)
     if not ok.all():
         raise ConfigError("agent.memory", f"{memory} slots are too few for the collision-free tile index (index: exact) "
                           f"in {int((~ok).sum())} of {int(n_trials)} trials; raise agent.memory")

@@ -129,3 +129,40 @@ def test_a_profile_that_changes_the_task_runs_on_its_own_task(tmp_path):
     assert prof["return"].tolist() == plain["return"].tolist() and prof["steps"].tolist() == plain["steps"].tolist()
     ev = pd.read_parquet(tmp_path / "rep" / ".profile" / "s0" / "evolution.parquet")
     assert ev["best"].tolist() == pd.read_parquet(tmp_path / "plain" / "evolution.parquet")["best"].tolist()
+
+
+def test_a_finished_part_made_with_other_settings_is_refused_in_one_line_and_nothing_changes(tmp_path):
+    """A rerun of `make reproduce` skips finished parts; one made with other settings for that part (session 13's
+    profile cells were taken so) is refused before anything runs, naming the config nodes that differ."""
+    from plasticrl.agents.reproduce import PART_KEY
+    from plasticrl.api import compose_job, run_config
+    from plasticrl.errors import ConfigError
+
+    base = ["+experiment=reproduce", "task=mountain_car", "agent.seeds=1", "agent.parts=[evolve,paper,sarsa_partial]",
+            "reproduction.profile=null", "evolution.generations=2", "evolution.trials=1", "optimizer.population=8",
+            "evaluation.trials=2", "evaluation.episodes=3", "evaluation.progress=false", "task.max_steps=200", "threads=1"]
+    out = tmp_path / "rep"
+    run_config(compose_job(base), out)
+
+    def files():
+        return {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
+
+    before = files()
+    assert {f"{p}/{PART_KEY}" for p in ("evolve", "paper", "sarsa_partial")} <= set(before)
+    for over, part, nodes in [("sarsa.partial.alpha=0.3", "sarsa_partial", "sarsa.partial"),
+                              ("evaluation.episodes=4", "evolve", "evaluation"),
+                              ("rule.state_reset=episode", "evolve", "rule")]:
+        with pytest.raises(ConfigError) as err:
+            run_config(compose_job([*base, over]), out)
+        msg = str(err.value)
+        assert msg.startswith(f"hydra.sweep.dir: {out / part} holds the {part} part made with other settings ({nodes}")
+        assert "\n" not in msg and files() == before  # refused before anything ran or was logged
+    # settings no part here reads (display, threads, the full-state SARSA not listed) leave the parts standing
+    run_config(compose_job([*base, "sarsa.full.alpha=0.3", "threads=2"]), out)
+    after = files()
+    logs = ("parts.csv", "provenance.jsonl")  # each run of the command appends to these
+    assert {k: v for k, v in after.items() if k not in logs} == {k: v for k, v in before.items() if k not in logs}
+    # a part finished before part.json existed is taken as it is, and stamped
+    (out / "paper" / PART_KEY).unlink()
+    run_config(compose_job(base), out)
+    assert (out / "paper" / PART_KEY).read_bytes() == before[f"paper/{PART_KEY}"]

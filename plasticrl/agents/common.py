@@ -106,8 +106,14 @@ def run_id(cfg: DictConfig) -> str:
     """A short id of everything that shapes a run's numbers (the resolved config less display and
     parallelism settings, and less the nodes the agent does not read: :data:`SHAPING_NODES`): two runs
     with the same id give the same tables."""
+    return hashlib.sha256(json.dumps(shaping_body(cfg), sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def shaping_body(cfg: DictConfig, keep: tuple[str, ...] | None = None) -> dict:
+    """The resolved config that :func:`run_id` digests: the nodes ``keep`` (default: the agent's
+    :data:`SHAPING_NODES`, or every node), less display and parallelism settings."""
     body = OmegaConf.to_container(cfg, resolve=True)
-    keep = SHAPING_NODES.get(str(OmegaConf.select(cfg, "agent.name")))
+    keep = keep or SHAPING_NODES.get(str(OmegaConf.select(cfg, "agent.name")))
     if keep is not None:
         body = {k: v for k, v in body.items() if k in keep}
     for key in NOT_SHAPING:
@@ -119,7 +125,7 @@ def run_id(cfg: DictConfig) -> str:
         body.get("evaluation", {}).pop("kernel", None)
     if body.get("evaluation", {}).get("math") == DEFAULT_MATH:  # the ids of runs from before the key stay as they were
         body["evaluation"].pop("math")
-    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()[:12]
+    return body
 
 
 def test_spec(cfg: DictConfig) -> TestSpec:

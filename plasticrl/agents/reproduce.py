@@ -12,7 +12,10 @@ paper's setting; its runs in ``.profile/s<seed>/``, its table ``profile/online.p
 ``rule_profile_gen0`` / ``rule_profile`` and the reading in a column),
 ``generalisation`` (Figure 2B: the evolved NS rule on ``reproduction.generalisation``'s schedule) and
 ``table1`` (Table 1). Each part writes into ``<run dir>/<part>/``; a part whose table exists is skipped
-and training resumes from its checkpoint, so a rerun continues where the last one stopped. The report
+and training resumes from its checkpoint, so a rerun continues where the last one stopped. A finished part
+records the settings it was made with (``part.json``: a digest per config node it reads, and of its task,
+:func:`part_key`), and a rerun whose settings for that part differ is refused in one line naming the
+nodes, never mixed into the report (a part finished before the file is taken as it is, and stamped). The report
 (:mod:`plasticrl.report`) reads the tables back from the folders.
 
 Every part's wall time is appended to ``<run dir>/parts.csv`` (:func:`plasticrl.io.log_part`: one row per part
@@ -20,6 +23,8 @@ and run of the command, ``ran`` or ``done earlier``), so a reproduction resumed 
 whole cost (:func:`plasticrl.report.report.part_costs`).
 """
 
+import hashlib
+import json
 import shutil
 import time
 from pathlib import Path
@@ -29,12 +34,13 @@ from omegaconf import DictConfig, OmegaConf
 
 from ..config import config_int, reading_overlay
 from ..envs import Task, build_task, with_schedule
-from ..errors import require
-from ..io import load_rule, log_part, read_table, with_run, write_parquet
+from ..errors import ConfigError, require
+from ..io import load_rule, log_part, read_table, with_run, write_parquet, write_text
 from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from ..sarsa import SarsaSettings
 from . import evolve
-from .common import Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from .common import (Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, shaping_body, summary_line,
+                     task_fingerprint, test_spec)
 from .rule import paper_weights
 from .sarsa import sarsa_online
 
@@ -46,6 +52,67 @@ PART_TABLE = {"generalisation": "generalisation.parquet", "table1": "table1.parq
 
 #: The evolve job's agents under the per-task profile.
 PROFILE_AGENTS = {"rule_gen0": "rule_profile_gen0", "rule_final": "rule_profile"}
+
+
+#: The file in a part's folder naming the settings the part was made with (:func:`part_key`).
+PART_KEY = "part.json"
+
+_EVOLVED = ("task", "optimizer", "rule", "policy", "evolution", "evaluation", "seed", "observability")
+#: Per part, the config nodes its numbers depend on (dotted paths; SARSA's ``sarsa.<observability>`` is added).
+PART_NODES = {
+    "evolve": _EVOLVED,
+    "profile": _EVOLVED,
+    "paper": ("task", "rule", "policy", "evaluation", "seed", "observability"),
+    "sarsa": ("task", "evaluation", "seed", "agent.memory"),
+    "generalisation": _EVOLVED + ("reproduction.generalisation",),
+    "table1": ("agent.table1", "seed"),
+}
+
+
+def part_key(cfg: DictConfig, nodes: tuple[str, ...], task=None, **extra) -> dict[str, str]:
+    """What a part's numbers depend on: a short digest of each config node in ``nodes`` (as :func:`run_id` sees
+    it: display and parallelism settings left out), of the task the kernels simulate, and of ``extra``."""
+    body = shaping_body(cfg, keep=tuple({n.split(".")[0] for n in nodes}))
+
+    def digest(value):
+        return hashlib.sha256(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+    key = {}
+    for node in nodes:
+        value = body
+        for name in node.split("."):
+            value = value.get(name) if isinstance(value, dict) else None
+        key[node] = digest(value)
+    if task is not None:
+        key["task (as simulated)"] = task_fingerprint(task)
+    key.update({k: digest(v) for k, v in extra.items()})
+    return key
+
+
+def stamp_part(d: Path, key: dict[str, str]) -> None:
+    write_text(d / PART_KEY, json.dumps(key, indent=1, sort_keys=True) + "\n")
+
+
+def check_part(d: Path, part: str, key: dict[str, str]) -> bool:
+    """A finished part in ``d`` made with ``key``'s settings stands; one made with others is refused (one line,
+    naming the nodes that differ). True where ``d`` has no :data:`PART_KEY` (finished before it): it is taken
+    and is to be stamped with ``key``."""
+    path = d / PART_KEY
+    if not path.exists():
+        return True
+    try:
+        recorded = json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, OSError, UnicodeDecodeError):
+        recorded = None
+    if not isinstance(recorded, dict):
+        raise ConfigError("hydra.sweep.dir", f"{path} is not a part key (JSON of settings digests); remove {d} to run "
+                                             f"the {part} part again")
+    differ = sorted(k for k in set(key) | set(recorded) if key.get(k) != recorded.get(k))
+    if differ:
+        raise ConfigError("hydra.sweep.dir", f"{d} holds the {part} part made with other settings ({', '.join(differ)} "
+                                             f"differ); remove that folder to run it again with these, or choose "
+                                             f"another hydra.sweep.dir")
+    return False
 
 
 def generalisation_task(cfg: DictConfig) -> tuple[Task, int]:
@@ -89,13 +156,31 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         gen_task, gen_episodes = generalisation_task(cfg)
     if "paper" in parts and task.name not in TABLE4:
         parts.remove("paper")
+    keys = {}
+    for part in parts:
+        if part in evolve_jobs:
+            s = seeds[list(evolve_jobs).index(part)]
+            keys[part] = part_key(OmegaConf.merge(cfg, {"seed": s}), PART_NODES["evolve"], task)
+        elif part == "profile":
+            keys[part] = part_key(pcfg, PART_NODES["profile"], ptask, seeds=seeds)
+        elif part in sarsa:
+            obs = part.split("_")[1]
+            keys[part] = part_key(cfg, PART_NODES["sarsa"] + (f"sarsa.{obs}",), sarsa[part][0], variant=part)
+        elif part == "generalisation":
+            keys[part] = part_key(cfg, PART_NODES["generalisation"], gen_task)
+        else:
+            keys[part] = part_key(cfg, PART_NODES[part], task if part == "paper" else None)
 
     def run(out: Path) -> Result:
         lines = []
+        finished = {p for p in parts if (out / p / PART_TABLE.get(p, "online.parquet")).exists()}
+        unstamped = [p for p in parts if p in finished and check_part(out / p, p, keys[p])]  # all checked before any runs
+        for p in unstamped:
+            stamp_part(out / p, keys[p])
         for part in parts:
             d = out / part
             t0 = time.perf_counter()
-            done = (d / PART_TABLE.get(part, "online.parquet")).exists()  # a part whose table exists is skipped
+            done = part in finished  # a part whose table exists (made with these settings) is skipped
             if part in evolve_jobs:
                 lines += evolve_jobs[part].run(d).lines if not done else [f"{part}: done earlier ({d})"]
             elif part == "profile":
@@ -146,6 +231,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                     budget = {k: tuple(v) if isinstance(v, list) else v for k, v in budget.items()}
                     write_parquet(with_run(table1(budget, grid=grid, seed=spec.seed), spec.seed, spec.run), d / "table1.parquet")
                 lines.append(f"table1: {d / 'table1.parquet'}")
+            if not done:
+                stamp_part(d, keys[part])
             wall = time.perf_counter() - t0
             log_part(out, task.name, part, not done, wall)
             lines.append(f"  ({part}: {wall:.1f} s)")

@@ -345,3 +345,39 @@ def test_the_reproductions_readme_blocks_come_from_its_committed_csvs(tmp_path):
     (d / "cost.csv").unlink()
     with pytest.raises(ConfigError, match="cost.csv is missing"):
         GENERATORS["reproduce/cost"](tmp_path)
+
+
+def test_the_reproductions_cells_are_compared_with_the_studys_runs_of_the_same_settings(tmp_path):
+    """table2_seeds.csv's evolved values against cells.csv's, seed by seed: `default` is the study's uniform
+    default; a value equal but for the last bits of summation counts as equal, a differing one is shown with the
+    difference, a seed the study never ran says so; SARSA rows are not compared."""
+    import shutil
+    from pathlib import Path
+
+    from plasticrl.report.docs import GENERATORS, study_choice
+
+    committed = Path(__file__).resolve().parents[1] / "docs" / "results" / "study" / "cells.csv"
+    (tmp_path / "study").mkdir()
+    shutil.copy(committed, tmp_path / "study" / "cells.csv")
+    cells = pd.read_csv(committed)
+    cp = cells[(cells["task"] == "cart_pole") & (cells["scale"] == "paper") & (cells["reading"] == "onehot3")]
+    s0 = cp[cp["seed"] == 0].iloc[0]
+    default = study_choice(cells)[0]
+    dm = cells[(cells["task"] == "mountain_car") & (cells["scale"] == "paper") & (cells["reading"] == default)
+               & (cells["seed"] == 1)].iloc[0]
+    d = tmp_path / "reproduce" / "paper"
+    d.mkdir(parents=True)
+    rows = [["cart_pole", "rule_profile_gen0", "onehot3", 0, "r", 30, s0["test_gen0"] * (1 + 1e-13)],  # summation's last bits
+            ["cart_pole", "rule_profile", "onehot3", 0, "r", 30, s0["test_final"] + 0.5],
+            ["mountain_car", "rule_final", "default", 1, "r", 30, dm["test_final"]],
+            ["mountain_car", "rule_final", "default", 99, "r", 30, -120.0],
+            ["mountain_car", "sarsa_full", "-", 0, "r", 30, -123.0]]
+    pd.DataFrame(rows, columns=["task", "agent", "reading", "seed", "run", "trials", "value"]).to_csv(
+        d / "table2_seeds.csv", index=False)
+    lines = GENERATORS["reproduce/study"](tmp_path).splitlines()
+    body = [[c.strip() for c in line.split("|")[1:-1]] for line in lines[2:] if line.startswith("|")]
+    assert [r[:3] for r in body] == [["Mountain Car", f"{default} (default)", "1"], ["Mountain Car", f"{default} (default)", "99"],
+                                     ["Cart Pole", "onehot3", "0"]]
+    assert body[0][-1] == "equal" and body[1][-1] == "not run"
+    assert body[2][4] == "equal" and "differs by +0.5" in body[2][6]
+    assert lines[-1] == "2 of the 3 values the study also measured are equal to it (1 the study did not run)."

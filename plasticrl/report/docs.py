@@ -219,7 +219,52 @@ def _cost_reproduced(results: Path) -> str:
             "cores a task's evolved cells take at best its hours over n.\n")
 
 
+#: The evolved agents of ``table2_seeds.csv`` and the study's column (``cells.csv``) each one is compared with.
+STUDY_VALUE = {"rule_gen0": "test_gen0", "rule_final": "test_final", "rule_profile_gen0": "test_gen0",
+               "rule_profile": "test_final"}
+
+
+def _same(a: float, b: float) -> bool:
+    """Equal but for the last bits a different order of summation can leave (the two tables average the same
+    returns, pandas' way and the study's)."""
+    return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+
+def _reproduction_vs_study(results: Path) -> str:
+    """Each evolved cell of the committed reproduction (``table2_seeds.csv``: Gen 0 and best, per task, reading and
+    seed) beside the study's run of the same settings (``cells.csv`` at the paper's scale; the reproduction's
+    ``default`` is the study's uniform default), and whether the two are equal."""
+    seeds = _reproduction_csv(results, "table2_seeds.csv")
+    cells = study_cells(results)
+    default = study_choice(cells)[0]
+    cells = cells[cells["scale"] == "paper"]
+    seeds = seeds[seeds["agent"].isin(list(STUDY_VALUE))]
+    rows, n_equal, n_pairs, n_missing = {}, 0, 0, 0
+    for r in seeds.itertuples(index=False):
+        reading = default if r.reading == "default" else str(r.reading)
+        row = rows.setdefault((str(r.task), reading, int(r.seed)), {
+            "task": paper.task_label(str(r.task)), "reading": reading + (" (default)" if r.reading == "default" else ""),
+            "seed": int(r.seed)})
+        kind = "Gen 0" if str(r.agent).endswith("gen0") else "best"
+        match = cells[(cells["task"] == r.task) & (cells["reading"] == reading) & (cells["seed"] == r.seed)]
+        row[f"{kind}: ours"] = format_number(r.value, compact=True)
+        if match.empty:
+            row[f"{kind}: study"], n_missing = "not run", n_missing + 1
+            continue
+        theirs = float(match[STUDY_VALUE[str(r.agent)]].iloc[0])
+        same = _same(float(r.value), theirs)
+        n_pairs, n_equal = n_pairs + 1, n_equal + same
+        row[f"{kind}: study"] = "equal" if same else f"{format_number(theirs, compact=True)} (differs by {r.value - theirs:+.4g})"
+    order = {k: i for i, k in enumerate(paper.TASKS)}
+    table = pd.DataFrame([rows[k] for k in sorted(rows, key=lambda k: (order.get(k[0], len(order)), k[1], k[2]))])
+    cols = ["task", "reading", "seed", "Gen 0: ours", "Gen 0: study", "best: ours", "best: study"]
+    table = table.reindex(columns=[c for c in cols if c in table.columns]).fillna("")
+    tail = f" ({n_missing} the study did not run)" if n_missing else ""
+    return (to_markdown(table) + f"\n{n_equal} of the {n_pairs} values the study also measured are equal to it{tail}.\n")
+
+
 GENERATORS = {
+    "reproduce/study": _reproduction_vs_study,
     "reproduce/table2": _table2_reproduced,
     "reproduce/cost": _cost_reproduced,
     "study/table2": _table2_study,

@@ -23,8 +23,15 @@ from .errors import ConfigError, WriteError
 from .rule import FORM_RULE_NAMES, rule_input_names
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: Path, write) -> Path:
-    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``.
+    """Call ``write(tmp_path)`` then rename the temporary file onto ``path``, which gets the mode an ``open`` would
+    give it (0666 less the umask).
 
     A refused write (``OSError``: no space, read-only, ...) removes the temporary file, leaves ``path``
     as it was and raises :class:`WriteError` naming ``path``.
@@ -35,6 +42,7 @@ def atomic_write(path: Path, write) -> Path:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         os.close(fd)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would hide the tables from the rest of a shared group
         write(tmp)
         os.replace(tmp, path)
     except WriteError:

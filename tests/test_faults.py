@@ -422,3 +422,27 @@ def test_a_damaged_rule_file_is_one_line_naming_it(damage, finished, tmp_path, c
     line = one_line(res.stderr)
     assert line.startswith(f"plasticrl: error: agent.weights: '{rule}' is not a rule file")
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o077, 0o002])
+def test_written_files_get_the_mode_open_gives_them_not_mkstemps_private_one(mask, tmp_path):
+    """Tables, rules and logs are written to a temporary file and renamed; they end with the mode a plain open()
+    gives under the same umask (a group sharing a run folder can read them), not mkstemp's 0600."""
+    import stat
+
+    import numpy as np
+
+    from plasticrl.io import online_frame, write_parquet, write_text
+
+    old = os.umask(mask)
+    try:
+        with open(tmp_path / "plain.txt", "w") as fh:
+            fh.write("x")
+        write_parquet(online_frame("rule_final", "mountain_car", np.zeros((1, 2)), np.ones((1, 2), dtype=np.int64)),
+                      tmp_path / "online.parquet")
+        write_text(tmp_path / "part.json", "{}\n")
+    finally:
+        os.umask(old)
+    want = stat.S_IMODE((tmp_path / "plain.txt").stat().st_mode)
+    assert want == 0o666 & ~mask
+    assert [stat.S_IMODE((tmp_path / f).stat().st_mode) for f in ("online.parquet", "part.json")] == [want, want]

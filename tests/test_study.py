@@ -57,6 +57,8 @@ def test_scale_label():
 def test_docs_generated_tables_match_the_committed_summaries():
     blocks = [m.group("name") for p in (ROOT / "docs").glob("*.md") for m in docs.BLOCK.finditer(p.read_text())]
     assert "sarsa/index" in blocks  # the check below has tables to check
+    study_md = (ROOT / "docs" / "results" / "study" / "study.md").read_text()
+    assert [m.group("name") for m in docs.BLOCK.finditer(study_md)] == ["study/readings", "study/gen0", "study/choice"]
     assert docs.redraw(ROOT, check=True) == []
 
 

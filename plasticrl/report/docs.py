@@ -279,12 +279,17 @@ GENERATORS = {
 }
 
 
+def _study_copy(root: Path) -> list[Path]:
+    """The committed study's ``study.md`` (its tables are generated blocks over the committed ``cells.csv``)."""
+    return [root / "docs" / "results" / "study" / "study.md"]
+
+
 def redraw(root: Path = Path("."), check: bool = False) -> list[str]:
     """Rewrite (or, with ``check``, compare) every generated block under ``root``; return ``file: block`` of those that differ."""
     root = Path(root)
     results = root / "docs" / "results"
     changed = []
-    for path in sorted([*(root / "docs").glob("*.md"), root / "README.md"]):
+    for path in sorted([*(root / "docs").glob("*.md"), root / "README.md", *_study_copy(root)]):
         if not path.exists():
             continue
         text = path.read_text(encoding="utf-8")

@@ -140,32 +140,48 @@ def machine() -> dict[str, str]:
     return info
 
 
-def record(out: Path, line: dict) -> None:
-    """Append ``line`` to ``out/provenance.jsonl``. The file is rewritten atomically, so a killed run never leaves
-    half a line."""
+def _write_log(path: Path, lines: list[dict]) -> None:
+    """Rewrite ``path`` with ``lines`` atomically, so a killed run never leaves half a line."""
     from .io import atomic_write
 
-    path = Path(out) / PROVENANCE_LOG
-    lines = [*(read_provenance(path) if path.exists() else []), line]
     text = "".join(json.dumps(entry, sort_keys=True) + "\n" for entry in lines)
     atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
+#: A line's ``status`` while its invocation runs, and what the next invocation writes over it when the first ended
+#: without a word (kill -9, a power cut, the out-of-memory killer): the directory's lock says no other one runs.
+RUNNING, KILLED = "running", "killed"
+
+
 @contextmanager
 def invocation(out: Path, **extra):
-    """Around a job's run in ``out``: afterwards its line (:func:`machine`, ``started``, ``extra`` and ``status``:
-    ``ran``, or the exception that ended it) joins ``out/provenance.jsonl``. A job refused for a bad setting or
-    file (:class:`ConfigError`) leaves no line: it computed nothing, and the folder stays as it was."""
+    """Around a job's run in ``out`` (holding its lock): its line (:func:`machine`, ``started``, ``extra``) joins
+    ``out/provenance.jsonl`` at once with ``status`` ``running``, and afterwards says how the job ended: ``ran``,
+    or the exception that ended it. A line still ``running`` when the next invocation starts was left by one
+    killed without a word, and becomes ``killed``: the machine it computed on stays on record. A job refused for
+    a bad setting or file (:class:`ConfigError`) leaves the log as it was: it computed nothing."""
     line = {"started": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"), **machine(), **extra}
+    path = Path(out) / PROVENANCE_LOG
+    before = path.read_bytes() if path.exists() else None
+    earlier = [{**e, "status": KILLED} if e.get("status") == RUNNING else e
+               for e in (read_provenance(path) if before is not None else [])]
+    _write_log(path, [*earlier, {**line, "status": RUNNING}])
     try:
         yield line
     except ConfigError:
+        from .io import atomic_write
+
+        with suppress(OSError):
+            if before is None:
+                path.unlink()
+            else:
+                atomic_write(path, lambda tmp: Path(tmp).write_bytes(before))
         raise
     except BaseException as err:  # interrupted, killed by a signal handler, a refused write: what ran is kept
         with suppress(OSError, ConfigError):
-            record(out, {**line, "status": type(err).__name__})
+            _write_log(path, [*earlier, {**line, "status": type(err).__name__}])
         raise
-    record(out, {**line, "status": "ran"})
+    _write_log(path, [*earlier, {**line, "status": "ran"}])
 
 
 def read_provenance(path: Path) -> list[dict]:

@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from plasticrl.io import load_checkpoint
+from plasticrl.provenance import PROVENANCE_LOG, read_provenance
 from plasticrl.lock import LOCK, LockError, acquire, check_free, release
 
 from .conftest import CLI, plasticrl, some_slow
@@ -187,12 +188,14 @@ def test_a_stale_lock_after_kill_9_is_taken_over_with_a_warning_and_the_run_resu
     proc.communicate(timeout=600)
     held = json.loads((out / LOCK).read_text())
     assert held["pid"] == proc.pid and held["host"] == socket.gethostname()
+    assert [x["status"] for x in read_provenance(out / PROVENANCE_LOG)] == ["running"]  # its machine is on record
     res = plasticrl(*LONG, f"hydra.run.dir={out}", env=cli_env)
     assert res.returncode == 0, res.stderr
     warning = one_line(res.stderr)
     assert warning == (f"plasticrl: warning: {out}: taking over the stale lock of PID {proc.pid} on host "
                        f"{held['host']} since {held['since']} ({held['command']}): no such process")
     assert not (out / LOCK).exists()
+    assert [x["status"] for x in read_provenance(out / PROVENANCE_LOG)] == ["killed", "ran"]
     assert_same_tables(whole, out)
 
 

@@ -72,6 +72,28 @@ def test_one_line_per_invocation_and_none_for_a_refused_job(tmp_path):
     assert all(json.loads(raw) == x for raw, x in zip((tmp_path / PROVENANCE_LOG).read_text().splitlines(), lines))
 
 
+def test_the_line_is_written_when_the_job_starts_and_one_killed_without_a_word_is_marked_killed(tmp_path):
+    """kill -9 runs no handler: the line written at the start stays `running`, and the next invocation (which holds
+    the directory's lock, so no other one is alive) marks it `killed`; a refused job leaves the log's bytes."""
+    path = tmp_path / PROVENANCE_LOG
+    with invocation(tmp_path, threads=1):
+        assert [x["status"] for x in read_provenance(path)] == ["running"]  # on record while it computes
+    left = read_provenance(path) + [{**read_provenance(path)[0], "status": "running", "threads": 7}]  # as a kill -9 leaves it
+    path.write_text("".join(json.dumps(x) + "\n" for x in left))
+    raw = path.read_bytes()
+    with pytest.raises(ConfigError), invocation(tmp_path):
+        raise ConfigError("task.max_steps", "must be >= 1")
+    assert path.read_bytes() == raw
+    with invocation(tmp_path, threads=2):
+        pass
+    assert [(x["status"], x["threads"]) for x in read_provenance(path)] == [("ran", 1), ("killed", 7), ("ran", 2)]
+    fresh = tmp_path / "fresh"
+    fresh.mkdir()
+    with pytest.raises(ConfigError), invocation(fresh):
+        raise ConfigError("task.max_steps", "must be >= 1")
+    assert not (fresh / PROVENANCE_LOG).exists()
+
+
 def test_the_commit_is_the_package_checkouts_or_none(tmp_path):
     head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                           cwd=__import__("plasticrl").__path__[0])

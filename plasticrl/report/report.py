@@ -475,7 +475,7 @@ def part_costs(run_dirs_or_glob) -> pd.DataFrame:
 
 def run_machines(run_dirs_or_glob) -> pd.DataFrame:
     """What the runs under the given folders ran on, from their ``provenance.jsonl`` logs
-    (:func:`plasticrl.provenance.record`): one row per distinct combination of the fields that decide the
+    (:func:`plasticrl.provenance.invocation`): one row per distinct combination of the fields that decide the
     numbers (:data:`~plasticrl.provenance.NUMERIC_FIELDS`, with the CPU's features), with ``invocations`` (lines)
     and ``folders``; empty where no run logged one."""
     rows = []

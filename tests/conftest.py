@@ -60,6 +60,6 @@ def cli_env():
 CLI = [sys.executable, "-c", "from plasticrl.cli import main; main()"]
 
 
-def plasticrl(*args, env=None, timeout=3600):
-    """Run the command line; its ``CompletedProcess`` (text stdout and stderr)."""
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, env=env, timeout=timeout)
+def plasticrl(*args, env=None, timeout=3600, cwd=None):
+    """Run the command line (in ``cwd``, default this one); its ``CompletedProcess`` (text stdout and stderr)."""
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, env=env, timeout=timeout, cwd=cwd)

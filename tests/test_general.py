@@ -175,7 +175,7 @@ def test_general_end_to_end_holdout_resume_and_report(transfer_run, tmp_path):
 ])
 def test_bad_config_one_line_exit_2_nothing_written(args, message, tmp_path):
     out = tmp_path / "run"
-    res = plasticrl(*args, f"hydra.run.dir={out}")
+    res = plasticrl(*args, f"hydra.run.dir={out}", cwd=tmp_path)  # not this checkout, whose outputs/ may hold rules
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"plasticrl: error: {message}"), lines
@@ -201,7 +201,8 @@ def test_bad_config_one_line_exit_2_nothing_written(args, message, tmp_path):
     (["+experiment=transfer", "transfer.missing=table4", "+transfer.extra.acrobot=/nowhere.json"], "transfer.extra.acrobot: label 'acrobot' is already a row"),
     (["+experiment=transfer", "transfer.missing=table4", "rule=eq2"], "rule: the paper's Table 4 rules are Eq. 3 rules"),
 ])
-def test_bad_settings_name_the_key(overrides, message):
+def test_bad_settings_name_the_key(overrides, message, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # transfer's default rule files are relative: not this checkout's outputs/
     with pytest.raises(ConfigError) as err:
         prepare(compose(overrides))
     assert str(err.value).startswith(message), str(err.value)

@@ -38,3 +38,11 @@ $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
 # too, so cost.csv counts only the rerun. b979705 makes such a cell impossible to take: a checkpoint records a digest of the
 # task the kernels simulate and a finished cell or checkpoint of another task is refused.
 # The profile's seed 0 rerun from the start equals the study's onehot3 seed 0: Gen 0 349.963, test 40,012.755.
+# Session 15, the same machine: resumed from a worktree of 1e6a944, then (after 14 minutes, cart pole's sarsa_full
+# restarting once more) of ed7886b, where SARSA's test phase runs in saved chunks of trials: cart pole's sarsa_full
+# (30 x 1000 episodes at the 100,000-step cap, 4,738 s) had kept no checkpoint and had been lost twice. The run
+# ended at 21:02 UTC ("sweep: 5 job(s) in outputs/reproduce/paper, 0 failed"); inflight/ was removed, and this
+# folder's report, tables and figures were written by
+#   python -m plasticrl.report redraw outputs/reproduce/paper docs/results/reproduce/paper
+# Every evolved cell equals the study's run of the same settings (docs/semantics.md, "make reproduce at the
+# paper's scale": the generated comparison over table2_seeds.csv and docs/results/study/cells.csv).

@@ -1,4 +1,0 @@
-- task=cart_pole
-- +experiment=reproduce
-- agent.seeds=3
-- threads=1

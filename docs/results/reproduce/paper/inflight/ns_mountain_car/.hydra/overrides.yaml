@@ -1,4 +1,0 @@
-- task=ns_mountain_car
-- +experiment=reproduce
-- agent.seeds=3
-- threads=1

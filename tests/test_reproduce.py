@@ -166,3 +166,17 @@ def test_a_finished_part_made_with_other_settings_is_refused_in_one_line_and_not
     (out / "paper" / PART_KEY).unlink()
     run_config(compose_job(base), out)
     assert (out / "paper" / PART_KEY).read_bytes() == before[f"paper/{PART_KEY}"]
+    # what the message says to do: without its table the evolved cell is tested again from its checkpoint (the
+    # training settings are the same), with the new settings, and stamped with them
+    with pytest.raises(ConfigError, match="remove its online.parquet to run it again"):
+        run_config(compose_job([*base, "evaluation.episodes=4"]), out)
+    (out / "evolve" / "online.parquet").unlink()
+    with pytest.raises(ConfigError, match=f"{out / 'paper'} holds the paper part"):  # the next part made with the old
+        run_config(compose_job([*base, "evaluation.episodes=4"]), out)
+    assert not (out / "evolve" / "online.parquet").exists()  # refused before anything ran
+    for part in ("paper", "sarsa_partial"):
+        (out / part / "online.parquet").unlink()
+    run_config(compose_job([*base, "evaluation.episodes=4"]), out)
+    assert pd.read_parquet(out / "evolve" / "online.parquet")["episode"].max() == 3
+    assert (out / "evolve" / "checkpoint.npz").read_bytes() == before["evolve/checkpoint.npz"]  # not trained again
+    assert (out / "evolve" / PART_KEY).read_bytes() != before[f"evolve/{PART_KEY}"]

@@ -110,8 +110,9 @@ def check_part(d: Path, part: str, key: dict[str, str]) -> bool:
     differ = sorted(k for k in set(key) | set(recorded) if key.get(k) != recorded.get(k))
     if differ:
         raise ConfigError("hydra.sweep.dir", f"{d} holds the {part} part made with other settings ({', '.join(differ)} "
-                                             f"differ); remove that folder to run it again with these, or choose "
-                                             f"another hydra.sweep.dir")
+                                             f"differ); remove its {PART_TABLE.get(part, 'online.parquet')} to run it "
+                                             f"again with these (an evolved cell's training resumes from its checkpoint "
+                                             f"where its training settings are these), or choose another hydra.sweep.dir")
     return False
 
 

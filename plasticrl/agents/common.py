@@ -13,7 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 from ..config import config_int
 from ..envs import Task
 from ..errors import ConfigError, as_number
-from ..io import online_frame, read_table, write_parquet
+from ..io import online_frame, read_table, write_parquet, write_text
 from ..paper import TABLE2
 from ..progress import Progress
 from ..rule import RuleSettings
@@ -195,10 +195,7 @@ def _claim_scratch(scratch: Path, label: str, key: list) -> None:
             raise ConfigError("hydra.run.dir", f"{scratch} holds test chunks made with other settings (or an unreadable "
                                                f"{path.name}); remove that folder to test again from the start")
         return
-    scratch.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"key": digest}) + "\n")
-    tmp.replace(path)
+    write_text(path, json.dumps({"key": digest}) + "\n")  # atomically; makes the folder
 
 
 def run_in_chunks(label: str, task, spec: "TestSpec", chunk: int, trials: Callable, scratch: Path | None = None,
@@ -244,8 +241,7 @@ def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: s
 
     chunk = chunk or (spec.trials if sim.memo else max(1, numba.get_num_threads()))
     w = np.asarray(weights, dtype=np.float64)[None, :]
-    key = [label, task_fingerprint(sim.task), repr(sim.rule), str(getattr(sim, "math", "")),
-           hashlib.sha256(w.tobytes()).hexdigest()]
+    key = [repr(sim.rule), str(getattr(sim, "math", "")), hashlib.sha256(w.tobytes()).hexdigest()]  # beside the task's
 
     def trials(start, n):
         ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)

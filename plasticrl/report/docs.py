@@ -279,9 +279,8 @@ GENERATORS = {
 }
 
 
-def _study_copy(root: Path) -> list[Path]:
-    """The committed study's ``study.md`` (its tables are generated blocks over the committed ``cells.csv``)."""
-    return [root / "docs" / "results" / "study" / "study.md"]
+#: The committed study's ``study.md``, whose tables are generated blocks over the committed ``cells.csv``.
+STUDY_MD = Path("docs") / "results" / "study" / "study.md"
 
 
 def redraw(root: Path = Path("."), check: bool = False) -> list[str]:
@@ -289,7 +288,7 @@ def redraw(root: Path = Path("."), check: bool = False) -> list[str]:
     root = Path(root)
     results = root / "docs" / "results"
     changed = []
-    for path in sorted([*(root / "docs").glob("*.md"), root / "README.md", *_study_copy(root)]):
+    for path in sorted([*(root / "docs").glob("*.md"), root / "README.md", root / STUDY_MD]):
         if not path.exists():
             continue
         text = path.read_text(encoding="utf-8")

@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 CLI    := $(VENV)/bin/plasticrl
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test test-slow bench reproduce reproduce-quick study report clean
+.PHONY: install lint run test test-slow bench reproduce reproduce-quick study report clean
 
 install: $(STAMP)
 
@@ -19,8 +19,12 @@ $(STAMP): pyproject.toml
 run: install
 	$(CLI) task=mountain_car evolution.trials=2 evolution.generations=20 evaluation.trials=4 evaluation.episodes=200
 
+# The linter (ruff's pyflakes rules) first: it finds an undefined name on a path no test takes, in a second.
+lint: install
+	$(VENV)/bin/ruff check plasticrl tests benchmarks examples
+
 # The tests run on every core (pytest-xdist), one test file per worker so that a file's tests share their compiled kernels.
-test: install
+test: install lint
 	$(PY) -m pytest -q -n auto --dist loadfile
 
 test-slow: install

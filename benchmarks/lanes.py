@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import ROOT, TASKS, others, rate, set_threads, table, timed, verdict  # noqa: E402
+from harness import TASKS, others, rate, set_threads, table, timed, verdict  # noqa: E402
 
 TARGET_LANES = 1.6  # mountain car, lanes / scalar, one thread
 TARGET_FAST = 2.5  # mountain car, lanes_fast / scalar, one thread

@@ -34,7 +34,7 @@ from .envs.core import observe
 from .errors import require
 from .policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
 from .rng import stream_seed
-from .rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, UPDATE_NAMES, RuleSettings,
+from .rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_NAMES, RuleSettings,
                    presynaptic, rule_update)
 
 __all__ = ["AgentState", "PlasticAgent", "SCALES", "agent_kernel", "new_state", "obs_scaling"]
@@ -101,7 +101,6 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
     """
     FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = form, argmax, pre_mode, rule_reset, output, update
     MOD, NORM = bool(modulated), bool(normalise)  # the ABCD forms' reward modulation; W / max|W| after each update
-    SYNC = UPDATE != UPDATE_ASYNC
     RECUR = RESET != RESET_SYNAPSE and RESET != RESET_STEP
     EACH = RESET == RESET_SYNAPSE
 

@@ -13,7 +13,6 @@ def end_line() -> None:
     if _OPEN[0]:
         sys.stderr.write("\n")
         sys.stderr.flush()
-        _OPEN[0] = not end
         _OPEN[0] = False
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from plasticrl.config import CONF_DIR as CONF, compose
+from plasticrl.config import compose
 from plasticrl.envs import build_task
 
 ROOT = Path(__file__).resolve().parent.parent

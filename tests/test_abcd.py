@@ -11,10 +11,9 @@ import pytest
 
 import plasticrl
 from plasticrl.errors import ConfigError
-from plasticrl.lanes import lanes_kernel
 from plasticrl.reference import _abcd_change, reference_trial
 from plasticrl.rule import RuleSettings
-from plasticrl.simulate import Simulator, population_kernel
+from plasticrl.simulate import Simulator
 
 from .conftest import compose_cfg, some_slow
 

@@ -10,12 +10,10 @@ lines also go through the real command in a subprocess. ``-m slow`` runs a bigge
 import contextlib
 import io
 import re
-import subprocess
-import sys
 
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
-from omegaconf import DictConfig, ListConfig
+from omegaconf import DictConfig
 
 from plasticrl.cli import precheck
 from plasticrl.config import compose, options

@@ -3,11 +3,14 @@ directory, a stale lock after kill -9, a sweep mapping two jobs to one directory
 
 import json
 import os
+import pty
 import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -449,3 +452,126 @@ def test_written_files_get_the_mode_open_gives_them_not_mkstemps_private_one(mas
     want = stat.S_IMODE((tmp_path / "plain.txt").stat().st_mode)
     assert want == 0o666 & ~mask
     assert [stat.S_IMODE((tmp_path / f).stat().st_mode) for f in ("online.parquet", "part.json")] == [want, want]
+
+
+# -- the default display on: the path a user takes (the progress line open on stderr when the signal lands) --
+
+#: the installed console script itself, as a user runs it (its early signal handlers apply to it alone)
+SCRIPT = Path(sys.executable).with_name("plasticrl")
+
+
+def start_shown(args, how, env):
+    """Start the console script with the progress display on (the default) and stderr a pipe or a pty; a thread
+    reads stderr as it comes. Returns ``(proc, read)``: ``read()`` is everything written to stderr so far."""
+    cmd = [str(SCRIPT)] if SCRIPT.exists() else list(CLI)
+    got, lock = [], threading.Lock()
+    if how == "pty":
+        master, slave = pty.openpty()
+        proc = subprocess.Popen([*cmd, *args], stdout=subprocess.DEVNULL, stderr=slave, env=env)
+        os.close(slave)
+        source = lambda: os.read(master, 4096)  # noqa: E731
+    else:
+        proc = subprocess.Popen([*cmd, *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+        source = lambda: os.read(proc.stderr.fileno(), 4096)  # noqa: E731
+
+    def pump():
+        while True:
+            try:
+                chunk = source()
+            except OSError:  # the pty's other end closed
+                return
+            if not chunk:
+                return
+            with lock:
+                got.append(chunk)
+
+    reader = threading.Thread(target=pump, daemon=True)
+    reader.start()
+
+    def read(final=False):
+        if final:
+            reader.join(timeout=60)
+        with lock:
+            return b"".join(got).decode(errors="replace").replace("\r\n", "\n")
+    return proc, read
+
+
+def signal_once_shown(proc, read, prefix, sig, deadline_s=600):
+    """Send ``sig`` once a progress line starting ``prefix`` is on stderr (drawn, so open); the stderr text."""
+    end = time.monotonic() + deadline_s
+    while f"\r{prefix}" not in read():
+        assert proc.poll() is None, read(final=True)
+        assert time.monotonic() < end, "the progress line never appeared"
+        time.sleep(0.02)
+    proc.send_signal(sig)
+    proc.wait(timeout=600)
+    return read(final=True)
+
+
+def after_the_progress_line(err):
+    """What stderr says once the progress line is ended: it must end with a newline of its own, so the message
+    starts a line; the lines after it, with no traceback."""
+    assert "Traceback" not in err and "Error" not in err, err
+    drawn, _, said = err.rpartition("    \n")  # a progress line ends with its padding, then end_line's newline
+    assert drawn.lstrip().startswith("\r") or drawn.startswith("\r"), err
+    return said.strip().split("\n")
+
+
+#: training long enough to be drawn: a few seconds of generations after the first checkpoint
+SHOWN = ["task=mountain_car", "evolution.trials=1", "evolution.generations=300", "optimizer.population=8",
+         "evaluation.trials=3", "evaluation.episodes=4", "threads=1"]
+
+
+@pytest.fixture(scope="module")
+def whole_shown(tmp_path_factory, cli_env):
+    out = tmp_path_factory.mktemp("whole_shown") / "run"
+    res = plasticrl(*SHOWN, "evaluation.progress=false", f"hydra.run.dir={out}", env=cli_env)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+@pytest.mark.parametrize("how", ["pipe", "pty"])
+def test_sigterm_in_training_under_the_default_display_is_one_line_and_the_rerun_ends_equal(
+        how, whole_shown, tmp_path, cli_env):
+    out = tmp_path / "cut"
+    proc, read = start_shown([*SHOWN, f"hydra.run.dir={out}"], how, cli_env)
+    err = signal_once_shown(proc, read, "evolving ", signal.SIGTERM)
+    assert proc.returncode == 143, err
+    lines = after_the_progress_line(err)
+    assert len(lines) == 1 and lines[0].startswith("plasticrl: interrupted by SIGTERM;"), err
+    assert f"kept in {out}" in lines[0]
+    res = plasticrl(*SHOWN, f"hydra.run.dir={out}", env=cli_env)  # the rerun, display on, resumes
+    assert res.returncode == 0, res.stderr
+    assert_same_tables(whole_shown, out)
+
+
+@pytest.mark.parametrize("how", ["pipe", "pty"])
+def test_sigterm_in_testing_under_the_default_display_is_one_line_and_the_rerun_ends_equal(how, tmp_path, cli_env):
+    args = ["agent=rule", "agent.weights=paper", "task=acrobot", "evaluation.memo=false", "evaluation.trials=40",
+            "evaluation.episodes=50", "threads=1"]
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert plasticrl(*args, "evaluation.progress=false", f"hydra.run.dir={whole}", env=cli_env).returncode == 0
+    proc, read = start_shown([*args, f"hydra.run.dir={cut}"], how, cli_env)
+    err = signal_once_shown(proc, read, "testing ", signal.SIGTERM)
+    assert proc.returncode == 143, err
+    lines = after_the_progress_line(err)
+    assert len(lines) == 1 and lines[0].startswith("plasticrl: interrupted by SIGTERM;"), err
+    assert not (cut / "online.parquet").exists()
+    res = plasticrl(*args, f"hydra.run.dir={cut}", env=cli_env)
+    assert res.returncode == 0, res.stderr
+    pd.testing.assert_frame_equal(pd.read_parquet(whole / "online.parquet"), pd.read_parquet(cut / "online.parquet"))
+
+
+def test_an_error_said_while_the_progress_line_is_open_starts_a_line_of_its_own(capsys):
+    from plasticrl.cli import say
+    from plasticrl.progress import Progress
+
+    bar = Progress("evolving cosyne on mountain_car: generations", 10)
+    bar.shown -= 2.0  # as if a second had passed since the last draw
+    bar.update(3)
+    say("evolution.trials: must be a positive integer")
+    err = capsys.readouterr().err
+    assert err.startswith("\revolving cosyne on mountain_car: generations 3/10")
+    assert err.endswith("    \nplasticrl: error: evolution.trials: must be a positive integer\n")
+    say("again")  # the line is closed now: no blank line before the next message
+    assert capsys.readouterr().err == "plasticrl: error: again\n"

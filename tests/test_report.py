@@ -14,11 +14,11 @@ from plasticrl.errors import ConfigError
 from plasticrl import paper
 from plasticrl.report import figures
 from plasticrl.report.report import find_inputs, part_costs, redraw, write_report
+from plasticrl.stats import per_trial_means
 from plasticrl.report.tables import (
     format_number,
     format_p,
     mann_whitney,
-    per_trial_means,
     table1_view,
     table2,
     to_markdown,

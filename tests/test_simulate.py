@@ -9,7 +9,7 @@ from plasticrl.reference import reference_trial
 from plasticrl.rule import rule_size
 from plasticrl.simulate import RuleSettings, Simulator
 
-from .conftest import compose_cfg, make_task
+from .conftest import make_task
 
 PAPER = {name: np.array(w) for name, w in TABLE4.items()}
 

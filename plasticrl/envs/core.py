@@ -164,7 +164,7 @@ def check_compiles(family, name: str, levels: np.ndarray, obs_idx, center, half)
     per module digest, like the kernels."""
     from ..errors import ConfigError
 
-    L, n_p, d = 4, levels.shape[1], obs_idx.shape[0]
+    L, d = 4, obs_idx.shape[0]
     try:
         _probe(family, np.zeros(MAX_STATE), levels[0].copy(), obs_idx, center, half, np.zeros(max(d, 1)),
                np.zeros((MAX_STATE, L)), np.repeat(levels[0][:, None], L, axis=1), np.zeros((max(d, 1), L)),

@@ -8,7 +8,8 @@
 
 from .figures import figure1, figure2a, figure2b
 from .report import redraw, write_report
-from .tables import per_trial_means, table1_view, table2, to_markdown
+from ..stats import per_trial_means
+from .tables import table1_view, table2, to_markdown
 
 __all__ = [
     "figure1",

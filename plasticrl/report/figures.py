@@ -23,7 +23,8 @@ from matplotlib.figure import Figure
 from plasticrl.errors import ConfigError
 
 from .. import paper
-from .tables import ONLINE_COLUMNS, generation_labels, ordered, require_columns
+from ..stats import ONLINE_COLUMNS
+from .tables import generation_labels, ordered, require_columns
 
 DPI = 100
 FIGURE1_WIDTH_IN = 10.0

@@ -37,13 +37,13 @@ from ..io import PARTS_LOG, read_parts_log, write_parquet
 from ..stats import run_values
 from ..provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
 from .common import duration, gap as relative_gap, header, write_csv, write_markdown
+from ..stats import per_trial_means
 from .tables import (
     categorise,
     generation_labels,
     format_number,
     format_p,
     format_spread,
-    per_trial_means,
     table1_view,
     table2,
     table2_long,

@@ -38,16 +38,12 @@ from ..errors import ConfigError
 from .. import paper
 from .common import gap
 from ..stats import (
-    LABEL_COLUMNS,
-    LABEL_ORDER,
-    ONLINE_COLUMNS,
     _labels,
     _trial_means,
     categorise,
     last_episode_rows,
     mann_whitney,
     ordered,
-    per_trial_means,
     rank_biserial,
     require_columns,
     run_values,

@@ -9,7 +9,8 @@
   a float64 (the scalar kernel) and for a ``LaneVec`` (the lane kernel, exact or fast).
 """
 
-from .math import TANH_SATURATE, approximation_errors, fast_cos, fast_sin, fast_tanh, libm, vcos, vexp_pos, vsincos, vtanh
+from .generic import TANH_SATURATE
+from .math import approximation_errors, fast_cos, fast_sin, fast_tanh, libm, vcos, vexp_pos, vsincos, vtanh
 from .types import (REGISTER, LaneMask, LaneVec, fetch_add, vabs, vany, vfloor, vload, vpow2, vsplat, vstore, vwhere,
                     vzero, width_of)
 

@@ -9,7 +9,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from .generic import TANH_SATURATE, exp_pos, p_sincos, p_tanh
+from .generic import exp_pos, p_sincos, p_tanh
 from .types import vload, vstore
 
 #: the lane kernel's names for the portable forms (:mod:`plasticrl.simd.generic`)

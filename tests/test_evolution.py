@@ -1,5 +1,7 @@
 """The training phase in process: resume after a kill equals an uninterrupted run; local equals Ray."""
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -19,7 +21,10 @@ SMALL = ["evolution.trials=2", "evolution.generations=4", "optimizer.population=
 
 def _tables(out):
     evo = pd.read_parquet(out / "evolution.parquet").drop(columns=["wall_s"])
-    return evo, pd.read_parquet(out / "online.parquet"), (out / "rule_final.json").read_text()
+    tables = [evo, pd.read_parquet(out / "online.parquet"), (out / "rule_final.json").read_text()]
+    if (out / "validation.parquet").exists():
+        tables.append(pd.read_parquet(out / "validation.parquet").drop(columns=["wall_s"]))
+    return tables
 
 
 POLE = ["optimizer.cma_iterations=2"]
@@ -30,6 +35,11 @@ POLE = ["optimizer.cma_iterations=2"]
     ("acrobot", "openai_es", []),
     ("cart_pole", "cma_cosyne", ["task.max_steps=40", "evolution.trials=3", *POLE]),  # trials stop at evolution.target
     ("mountain_car", "cmaes", ["rule=abcd_synapse", "task.max_steps=100"]),  # a 75-weight genome (5 per synapse)
+    # the released CoSyNe and the validated final rule, resumed across a validated trial
+    ("acrobot", "cosyne", ["optimizer.scheme=cosyne11", "optimizer.stagnation=2", "evolution.select=validated",
+                           "evolution.validation.candidates=3", "evolution.validation.trials=2"]),
+    ("cart_pole", "cma_cosyne", ["task.max_steps=300", *POLE, "optimizer.scheme=cosyne11", "evolution.select=validated",
+                                 "evolution.validation.mode=expected", "evolution.validation.candidates=2"]),
 ])
 def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, task, opt, extra):
     cfg = compose_cfg(f"task={task}", f"optimizer={opt}", *SMALL, *extra)
@@ -177,3 +187,43 @@ def test_test_phase_resumes_from_saved_chunks(tmp_path, monkeypatch):
     resumed = run_test_phase(sim, w, spec, "rule_paper", chunk=2, scratch=tmp_path)
     assert calls["n"] == -99  # only the missing chunk was simulated
     pd.testing.assert_frame_equal(whole, resumed)
+
+
+VALIDATED = ["task=mountain_car", *SMALL, "task.max_steps=200", "evolution.select=validated",
+             "evolution.validation.candidates=3", "evolution.validation.trials=2", "evolution.validation.episodes=5"]
+
+
+def test_validated_selection_keeps_k_distinct_candidates_a_trial_and_the_best_validated_is_final(tmp_path):
+    cfg = compose_cfg(*VALIDATED)
+    out = tmp_path / "run"
+    prepare(cfg.copy()).run(out)
+    val = pd.read_parquet(out / "validation.parquet")
+    evo = pd.read_parquet(out / "evolution.parquet")
+    assert list(val.groupby("trial").size()) == [3, 3] and val["chosen"].sum() == 1
+    # each trial's candidates are its best distinct training fitnesses: the best equals the trial's best_ever
+    for k, rows in val.groupby("trial"):
+        assert rows["fitness"].max() == evo[evo["trial"] == k]["best_ever"].max()
+        assert (rows["val_min"] <= rows["val_median"]).all() and (rows["val_median"] <= rows["val_mean"] + 1e9).all()
+    chosen = val[val["chosen"]].iloc[0]
+    assert chosen["val_mean"] == val["val_mean"].max()
+    final = json.loads((out / "rule_final.json").read_text())
+    assert final["evolutionary_trial"] == chosen["trial"] and final["generation"] == chosen["generation"]
+    assert final["selection"] == "validated" and final["validation_mean"] == chosen["val_mean"]
+    # the chosen rule re-run on the validation's streams by another path (the scalar kernel, no memo) gives its mean
+    task = make_task("mountain_car", "partial", "task.max_steps=200")
+    sim = Simulator(task, evolution.rule_settings(cfg), memo=False, kernel="scalar")
+    vseed = int(evolution.stream_seed(np.uint64(0), evolution.VALIDATION_STREAM, 0))
+    R = sim.run(np.asarray(final["weights"])[None, :], 2, 5, vseed).returns[0, :, -3:].mean(axis=1)
+    assert np.isclose(R.mean(), chosen["val_mean"], rtol=0, atol=1e-12)
+    # the streams are not the test's (seed 0) nor training's
+    assert vseed not in (0, int(evolution.stream_seed(np.uint64(0), 1_000_003, 0)))
+
+
+def test_best_ever_ignores_the_validation_keys_and_keeps_its_run_id():
+    from plasticrl.agents.common import run_id
+
+    base = compose_cfg("task=mountain_car")
+    other = compose_cfg("task=mountain_car", "evolution.validation.trials=7", "optimizer.stagnation=5")
+    assert run_id(base) == run_id(other) and evolution.config_hash(base) == evolution.config_hash(other)
+    assert run_id(base) != run_id(compose_cfg("task=mountain_car", "evolution.select=validated"))
+    assert run_id(base) != run_id(compose_cfg("task=mountain_car", "optimizer.scheme=cosyne11"))

@@ -315,3 +315,138 @@ def test_memetic_bad_settings(kwargs, key):
     with pytest.raises(ConfigError) as err:
         CMACoSyNe(5, 0, **kwargs)
     assert err.value.key == key
+
+
+# ---------------------------------------------------------------------------- the released scheme (CoSyNE 1.1)
+
+
+def released(m=8, n=3, **kw):
+    kw = {"population": m, "scheme": "cosyne11", "stagnation": None, **kw}
+    return CoSyNe(n, np.random.default_rng(7), **kw)
+
+
+def test_cosyne11_one_generation_followed_by_hand():
+    """One generation of CoSyNE.cpp's recombine, mutation and getNetworks, followed with a twin generator:
+    the rows ranked, member j of the top quarter mating randint(j) (member 0: randint(m//4)), two complementary
+    children per pair appended, every row from m//4 on mutated, the children kept out of the permutation."""
+    es = released(mutation_prob=0.5)
+    twin = np.random.default_rng(7)
+    P0 = twin.uniform(-1, 1, size=(8, 3))
+    assert np.array_equal(es.ask(), P0)  # the first generation evaluates the m initial rows
+    f = np.array([3.0, -1.0, 7.0, 0.5, 2.0, -4.0, 6.0, 1.0])
+    es.tell(f)
+    # by hand
+    S = P0[np.argsort(-f, kind="stable")]
+    assert np.array_equal(S[:2], P0[[2, 6]])
+    mates = [int(twin.integers(2)), int(twin.integers(1))]  # j = 0: any of the top quarter; j = 1: one of [0, 1)
+    assert mates[1] == 0
+    cut = twin.integers(1, 3, size=2)
+    kids = []
+    for j, (mate, c) in enumerate(zip(mates, cut)):
+        a, b = S[j], S[mate]
+        kids += [np.r_[a[:c], b[c:]], np.r_[b[:c], a[c:]]]
+    Q = np.vstack([S, kids])
+    mask = twin.random((10, 3)) < 0.5
+    noise = twin.standard_cauchy((10, 3))
+    Q[2:] = Q[2:] + np.where(mask, 0.3 * noise, 0.0)  # mutation_scale 0.3
+    marks = twin.random((12, 3)) < 1.0
+    marks[8:] = False  # never evaluated: out of the permutation
+    R = Q.copy()
+    for i in range(3):
+        idx = np.flatnonzero(marks[:, i])
+        R[idx, i] = Q[twin.permutation(idx), i]
+    assert np.array_equal(es.ask(), R)
+    assert es.P.shape == (12, 3) and es.evaluations == 8 and es.generation == 1
+    assert np.array_equal(es.P[8:], Q[8:])  # the children in place
+    assert list(es.fresh) == [False] * 8 + [True] * 4
+    # the next generation evaluates 1.5 m rows, then drops the worst m/2 before breeding
+    es.tell(np.arange(12.0))
+    assert es.P.shape == (12, 3) and es.evaluations == 20
+
+
+def test_cosyne11_structure_without_mutation_or_permutation():
+    """With mutation and permutation off the generation is visible as it is: the top m rows by fitness
+    survive in rank order, the worst m/2 of 1.5 m are gone, children are complementary one-point pairs of
+    member j and a mate below it (member 0: any of the top quarter)."""
+    es = released(m=8, mutation_prob=0.0, permutation_prob=0.0)
+    P0 = es.ask()
+    es.tell(np.arange(8.0))  # row 7 best
+    G1 = es.ask()
+    assert np.array_equal(G1[:8], P0[::-1])  # ranked, best first
+    f = np.array([5.0, 4, 3, 2, 1, 0, -1, -2, 9, 8, -9, -8])  # two children beat every survivor
+    es.tell(f)
+    S = es.ask()
+    keep = np.argsort(-f, kind="stable")[:8]
+    assert np.array_equal(S[:8], G1[keep])  # the worst m/2 (rows 10, 11, 6, 7 of G1) are gone
+    for (a, b), mates in (((8, 9), (0, 1)), ((10, 11), (0,))):
+        j = a // 2 - 4
+        ok = []
+        for mate in mates:
+            pa, pb = S[j], S[mate]
+            c1, c2 = S[a], S[b]
+            ok.append(c1[0] == pa[0] and c1[2] == pb[2] and c2[0] == pb[0] and c2[2] == pa[2]
+                      and all(sorted([c1[i], c2[i]]) == sorted([pa[i], pb[i]]) for i in range(3)))
+        assert any(ok), (a, b)
+
+
+def test_cosyne11_mutates_every_row_below_the_top_quarter_and_permutes_the_evaluated_best_too():
+    es = released(m=8, mutation_prob=1.0, permutation_prob=0.0)
+    es.tell(np.arange(8.0))
+    S = es.ask()
+    es2 = released(m=8, mutation_prob=1.0, permutation_prob=0.0)
+    P0 = es2.ask()
+    top = P0[[7, 6]]
+    assert np.array_equal(S[:2], top)  # the top quarter is not mutated
+    assert not any(row_in(r, P0) for r in S[2:8])  # every survivor below it is
+    # with permutation on, the best row is permuted (no elitism in the release)
+    es3 = released(m=8, mutation_prob=0.0, permutation_prob=1.0)
+    es3.tell(np.arange(8.0))
+    assert not row_in(P0[7], es3.ask()[:8])
+
+
+def test_cosyne11_stagnation_burst_mutates_around_the_best_and_skips_recombination():
+    es = released(m=8, stagnation=3)
+    es.tell(np.arange(8.0))
+    best = es.best_x.copy()
+    es.tell(np.full(12, 1.0))  # no better: phase best pushed again
+    assert es.bursts == 0
+    es.tell(np.full(12, 1.0))  # 3 generations with no gain over the one 2 generations ago: burst
+    assert es.bursts == 1 and es.P.shape == (12, 3) and es.fresh.all() and es.phase_best == -np.inf
+    dev = np.abs(es.P - best)
+    assert np.median(dev) < 0.2  # Cauchy(0.05) around the best network
+    es.tell(np.arange(12.0))  # the next generation evaluates the burst rows, then recombines
+    assert es.P.shape == (12, 3) and es.fresh.sum() == 4
+
+
+def test_cosyne11_resume_mid_run_equals_uninterrupted(tmp_path):
+    from .conftest import resumed_and_whole
+
+    make = lambda: released(m=12, n=4, stagnation=3)  # noqa: E731
+    resumed, whole, _ = resumed_and_whole(make, neg_sphere, 9, 4, tmp_path)
+    assert np.array_equal(resumed.P, whole.P) and resumed.best_f == whole.best_f and resumed.bursts == whole.bursts
+    assert np.array_equal(resumed.fresh, whole.fresh) and resumed.perf == whole.perf
+
+
+def test_cosyne11_optimises_and_under_cma_cosyne():
+    es = released(m=40, n=5, mutation_prob=0.3)
+    for _ in range(60):
+        es.run_generation(neg_sphere)
+    assert es.best_f > -0.05
+    memetic = CMACoSyNe(4, 3, population=8, cma_iterations=2, scheme="cosyne11")
+    sizes = []
+    for _ in range(3):
+        sizes.append(memetic.ask().shape[0])
+        memetic.run_generation(neg_sphere)
+    assert sizes == [8, 12, 12]
+
+
+@pytest.mark.parametrize("kwargs, key", [
+    (dict(scheme="gomez"), "optimizer.scheme"),
+    (dict(scheme="cosyne11", stagnation=1), "optimizer.stagnation"),
+    (dict(scheme="cosyne11", stagnation=2.5), "optimizer.stagnation"),
+    (dict(scheme="cosyne11", n_offspring=2), "optimizer.n_offspring"),
+])
+def test_cosyne11_bad_settings_rejected(kwargs, key):
+    with pytest.raises(ConfigError) as err:
+        CoSyNe(5, 0, **kwargs)
+    assert err.value.key == key and str(err.value).startswith(key + ": ")

@@ -61,6 +61,10 @@ def test_cli_killed_after_first_checkpoint_and_rerun_gives_identical_tables(tmp_
     (["optimizer=cmaes", "optimizer.sigma0=0"], "plasticrl: error: optimizer.sigma0: must be a finite number in (0, inf)"),
     (["optimizer=openai_es", "optimizer.population=7"], "plasticrl: error: optimizer.population: must be an even integer"),
     (["optimizer=cmaes", "+optimizer.options.popsize=3"], "plasticrl: error: optimizer.options.popsize: not a pycma option"),
+    (["optimizer.scheme=gomez"], "plasticrl: error: optimizer.scheme: must be one of ['jmlr', 'cosyne11'], got 'gomez'"),
+    (["optimizer.scheme=cosyne11", "optimizer.stagnation=1"], "plasticrl: error: optimizer.stagnation: must be an integer >= 2"),
+    (["evolution.select=validate"], "plasticrl: error: evolution.select: must be one of ['best_ever', 'validated']"),
+    (["evolution.select=validated", "evolution.validation.trials=0"], "plasticrl: error: evolution.validation.trials: must be"),
 ])
 def test_bad_optimizer_values_one_line_error(args, message, tmp_path, cli_env):
     out = tmp_path / "run"

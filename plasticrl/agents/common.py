@@ -92,11 +92,20 @@ SHAPING_NODES = {
 
 def drop_unset_target(body: dict) -> dict:
     """Leave out of an id what changes no number by itself: ``evolution.target`` while it is null (a run without a
-    target is the run it was before the key existed, so its id and checkpoint stay valid) and ``task.max_return``
-    (it reaches the numbers only as the target's default, which the id holds resolved)."""
-    evo, task = body.get("evolution"), body.get("task")
+    target is the run it was before the key existed, so its id and checkpoint stay valid), ``task.max_return``
+    (it reaches the numbers only as the target's default, which the id holds resolved), ``evolution.select`` and
+    ``evolution.validation`` under ``select=best_ever`` (validation is then not run), and ``optimizer.scheme`` and
+    ``optimizer.stagnation`` under ``scheme=jmlr`` (the stagnation rule is the released scheme's): runs from
+    before those keys keep their ids and checkpoints."""
+    evo, task, opt = body.get("evolution"), body.get("task"), body.get("optimizer")
     if isinstance(evo, dict) and evo.get("target", 0) is None:
         evo.pop("target")
+    if isinstance(evo, dict) and evo.get("select", "best_ever") == "best_ever":
+        evo.pop("select", None)
+        evo.pop("validation", None)
+    if isinstance(opt, dict) and opt.get("scheme", "jmlr") == "jmlr":
+        opt.pop("scheme", None)
+        opt.pop("stagnation", None)
     if isinstance(task, dict):
         task.pop("max_return", None)
     return body

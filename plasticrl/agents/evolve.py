@@ -23,6 +23,15 @@ Selection for testing: the best rule of generation 0 over all trials (``rule_gen
 found by any trial (``rule_final``: each trial's hall of fame, i.e. its best-ever rule; with CoSyNe's
 permutation the best row of the last generation need not be the best found).
 
+Validated selection (``evolution.select=validated``, docs/semantics.md "The final rule's selection"): each
+evolutionary trial keeps its ``evolution.validation.candidates`` best distinct rules by training fitness (a rule
+evaluated again keeps its best fitness and that generation). When the trial ends they are re-run on
+``validation.trials`` fresh trials of ``validation.episodes`` episodes, scored on the last ``validation.last``
+(by default the test's horizon), from a seed stream disjoint from training's and the test's, every candidate on
+the same streams; or, with ``validation.mode=expected``, by the exact expectation over the tie-break branches.
+The best validated mean over all trials is ``rule_final`` (its ``evolutionary_trial`` and ``generation`` in
+``rule_final.json``); ``validation.parquet`` has one row per candidate, ``chosen`` true for exactly one.
+
 Resume: after every generation the optimiser state, the table rows so far and the counters are written
 atomically to ``checkpoint.npz`` (JSON and plain arrays, :func:`plasticrl.io.save_checkpoint`);
 rerunning the same command in the same run directory continues from there and ends with the same
@@ -197,6 +206,48 @@ def make_backend(cfg: DictConfig, sim: Simulator):
 
 
 FITNESS_MODES = ("sampled", "expected")
+SELECT = ("best_ever", "validated")
+#: the validation's seed stream under ``seed``: apart from training's (``1_000_003 + trial``) and the test's (``seed``)
+VALIDATION_STREAM = 3_000_017
+
+
+class Candidates:
+    """The ``k`` best distinct rules by training fitness seen so far in one evolutionary trial: ``(f, x, generation)``,
+    best first; a rule seen again keeps its best fitness (and the generation of it)."""
+
+    def __init__(self, k: int, held: list | None = None):
+        self.k = k
+        self.held = [(float(f), np.asarray(x, dtype=np.float64), int(g)) for f, x, g in (held or [])]
+
+    def offer(self, X: np.ndarray, f: np.ndarray, generation: int) -> None:
+        best = {x.tobytes(): (fx, x, g) for fx, x, g in self.held}
+        for i in np.argsort(-f, kind="stable")[: self.k]:
+            if not np.isfinite(f[i]):
+                continue
+            x = np.array(X[i], dtype=np.float64)
+            key = x.tobytes()
+            if key not in best or f[i] > best[key][0]:
+                best[key] = (float(f[i]), x, int(generation))
+        order = sorted(best.values(), key=lambda t: -t[0])  # stable: equal fitness keeps the first seen
+        self.held = order[: self.k]
+
+
+def validate_candidates(sim, cands: list, vspec: dict, seed: int, max_branches: int) -> list[dict]:
+    """Re-run each candidate ``(f, x, generation)``: the mean, median and min over ``vspec['trials']`` trials of
+    the mean return over the last ``vspec['last']`` of ``vspec['episodes']`` episodes (``mode=expected``: the exact
+    expectation, one value). Every candidate draws the same streams (rule number 0, trials 0 ..)."""
+    vseed = int(stream_seed(np.uint64(seed), VALIDATION_STREAM, 0))
+    out = []
+    for f, x, g in cands:
+        X = np.ascontiguousarray(np.asarray(x, dtype=np.float64)[None, :])
+        if vspec["mode"] == "expected":
+            R, _, _ = _expected_chunk(sim, X, vspec["episodes"], vseed, 0, max_branches, vspec["trials"])
+            scores = R[0, -vspec["last"]:].mean(keepdims=True)
+        else:
+            scores = sim.run(X, vspec["trials"], vspec["episodes"], vseed).returns[0, :, -vspec["last"]:].mean(axis=1)
+        out.append(dict(generation=int(g), fitness=float(f), val_mean=float(np.mean(scores)),
+                        val_median=float(np.median(scores)), val_min=float(np.min(scores))))
+    return out
 
 
 class Fitness:
@@ -214,6 +265,8 @@ class Fitness:
         self.evaluate, self.trials, self.episodes, self.last = evaluate, trials, episodes, last
         self.seed, self.trial, self.mode, self.max_branches = seed, trial, mode, max_branches
         self.target = target
+        self.candidates: Candidates | None = None  # evolution.select=validated: each call's best rules offered to it
+        self.generation = 0
         self.calls = 0
         self.kernel_s = 0.0
         self.branches = self.rules = self.capped = 0
@@ -236,6 +289,8 @@ class Fitness:
             f = R[:, :, -self.last:].mean(axis=(1, 2))
         self.kernel_s += time.perf_counter() - t0
         self.evaluated += len(X)
+        if self.candidates is not None:
+            self.candidates.offer(X, f, self.generation)
         if self.target is not None and np.max(f) >= self.target:
             self.at_target = True
         if branches is not None:
@@ -272,7 +327,8 @@ def config_hash(cfg: DictConfig) -> str:
     The progress display, the backend, the thread count, the test phase, the baseline's and the
     reproduction's settings live outside them and may change.
     """
-    keep = drop_unset_target(OmegaConf.to_container(OmegaConf.masked_copy(cfg, list(TRAINING_KEYS)), resolve=True))
+    whole = OmegaConf.to_container(cfg, resolve=True)  # resolved whole: evolution.validation reads evaluation.*
+    keep = drop_unset_target({k: v for k, v in whole.items() if k in TRAINING_KEYS})
     if OmegaConf.select(cfg, "evaluation.kernel") == "lanes_fast":  # the one kernel whose numbers differ
         keep["kernel"] = "lanes_fast"
     if OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH) != DEFAULT_MATH:  # libm's checkpoints resume as before
@@ -350,6 +406,17 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     target = OmegaConf.select(cfg, "evolution.target", default=None)
     require(target is None or (isinstance(target, (int, float)) and not isinstance(target, bool) and np.isfinite(target)),
             "evolution.target", f"must be a finite number or null (never stop early), got {target!r}")
+    select = OmegaConf.select(cfg, "evolution.select", default="best_ever")
+    require(select in SELECT, "evolution.select", f"must be one of {list(SELECT)}, got {select!r}")
+    vspec = None
+    if select == "validated":
+        vspec = {k: config_int(cfg, f"evolution.validation.{k}") for k in ("candidates", "trials", "episodes", "last")}
+        for k, v in vspec.items():
+            require(v >= 1, f"evolution.validation.{k}", f"must be an integer >= 1, got {v}")
+        vspec["last"] = min(vspec["last"], vspec["episodes"])  # as the test's evaluation.last
+        vspec["mode"] = OmegaConf.select(cfg, "evolution.validation.mode", default="sampled")
+        require(vspec["mode"] in FITNESS_MODES, "evolution.validation.mode", f"must be one of {list(FITNESS_MODES)}, got {vspec['mode']!r}")
+        v_cap = config_int(cfg, "task.fitness.max_branches") if vspec["mode"] == "expected" else 64
     chash = config_hash(cfg)
     task_fp = task_fingerprint(task)
 
@@ -372,9 +439,12 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 opt.load_state_dict(state["opt"])
             fit = Fitness(backend, f_trials, f_episodes, f_last, seed, k, f_mode, f_cap, target)
             fit.calls = state["calls"]
+            if vspec is not None:
+                fit.candidates = Candidates(vspec["candidates"], state.get("held"))
             while opt.generation < n_gen:
                 t0 = time.perf_counter()
                 e0 = fit.evaluated
+                fit.generation = opt.generation
                 f = opt.run_generation(fit)
                 g = opt.generation - 1
                 if g == 0:  # after one generation the hall of fame holds generation 0's best rule
@@ -390,11 +460,23 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                     prog.update((k + 1) * n_gen, f"trial {k + 1}/{n_evo}  reached the target {target:g} at generation {g}")
                     break
                 state["opt"], state["calls"] = opt.state_dict(), fit.calls
+                if vspec is not None:
+                    state["held"] = [list(c) for c in fit.candidates.held]
                 save_checkpoint(ckpt_path, state, "evolution")
                 done = k * n_gen + opt.generation
                 prog.update(done, f"trial {k + 1}/{n_evo}  best {np.max(f):9.2f}  ever {opt.best_f:9.2f}  "
                                   f"{(fit.evaluated - e0) / max(wall, 1e-9):8.0f} evals/s")
             kernel_s += fit.kernel_s
+            if vspec is not None:  # re-run this trial's candidates on fresh trials; kept with the trial
+                t_v = time.perf_counter()
+                rows = validate_candidates(sim, fit.candidates.held, vspec, seed, v_cap)
+                wall_v = time.perf_counter() - t_v
+                for r, (_, x, _) in zip(rows, fit.candidates.held):
+                    state.setdefault("validated", []).append(dict(trial=k, **r, evaluations=vspec["trials"],
+                                                                  wall_s=wall_v / max(len(rows), 1)))
+                    state.setdefault("validated_x", []).append(x.copy())
+                state["held"] = []
+                prog.update((k + 1) * n_gen, f"trial {k + 1}/{n_evo}  validated {len(rows)} candidates in {wall_v:.1f} s")
             state["best"].append((float(opt.best_f), opt.best_x.copy(), k))
             state["trial"], state["opt"], state["calls"] = k + 1, None, 0
             save_checkpoint(ckpt_path, state, "evolution")
@@ -413,8 +495,22 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         meta = dict(task=task.name, optimizer=str(cfg.optimizer.name), seed=seed)
         save_rule(out / "rule_gen0.json", x0, rule.form, rule.window, fitness=f0, evolutionary_trial=k0, generation=0,
                   n_synapses=task.n_synapses, **meta)
-        save_rule(out / "rule_final.json", xF, rule.form, rule.window, fitness=fF, evolutionary_trial=kF, generation=n_gen - 1,
-                  n_synapses=task.n_synapses, **meta)
+        final_meta = dict(generation=n_gen - 1)
+        if vspec is not None:
+            val = pd.DataFrame(state["validated"])
+            pick = int(np.argmax(val["val_mean"].to_numpy()))  # the first of equal means: trial order, then fitness
+            val["chosen"] = np.arange(len(val)) == pick
+            c = val.iloc[pick]
+            fF, xF, kF = float(c["fitness"]), np.asarray(state["validated_x"][pick]), int(c["trial"])
+            final_meta = dict(generation=int(c["generation"]), selection="validated", validation_mean=float(c["val_mean"]),
+                              validation=dict(vspec))
+            val.insert(0, "task", pd.Categorical([task.name] * len(val)))
+            write_parquet(with_run(val, seed, spec.run), out / "validation.parquet")
+            lines.append(f"validation: {len(val)} candidates x {vspec['trials']} trials x {vspec['episodes']} episodes "
+                         f"(last {vspec['last']}, {vspec['mode']}) in {val['wall_s'].sum():.1f} s; chosen: trial {kF} "
+                         f"generation {final_meta['generation']}, training {fF:.2f}, validation mean {c['val_mean']:.2f}")
+        save_rule(out / "rule_final.json", xF, rule.form, rule.window, fitness=fF, evolutionary_trial=kF,
+                  n_synapses=task.n_synapses, **final_meta, **meta)
         lines.append(f"training: best fitness generation 0 = {f0:.2f} (trial {k0}), best found = {fF:.2f} (trial {kF})")
         train_s = time.perf_counter() - t_start
         if kernel_s > 0:

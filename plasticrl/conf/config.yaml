@@ -10,6 +10,7 @@ defaults:
   - rule: eq3
   - optional optimizer_task@optimizer: ${optimizer}_${task}   # Section 3.5's per-task population and mutation
   - optional evaluation_task@evaluation: ${task}              # Section 3.4's per-task testing length
+  - optional evolution_task@evolution: ${task}                # the per-task validation horizon (cart pole's cap)
   - optional sarsa: ${task}                                   # Appendix A, Table 3
   - optional reproduction: ${task}                            # what make reproduce runs for the task
 
@@ -39,6 +40,13 @@ evolution:                   # the training phase (Section 3.5)
   trials: 10
   generations: 100
   target: ${oc.select:task.max_return,null}   # an evolutionary trial stops once its best fitness reaches this (nothing can beat it): the task's best possible return (cart pole: its cap), null (never stop) elsewhere
+  select: best_ever          # the final rule: best_ever (the best single training evaluation, the paper's "best performing individual") | validated (the best of each trial's candidates re-run on fresh trials; docs/semantics.md)
+  validation:                # select=validated: each trial's `candidates` best distinct rules by training fitness, re-run on `trials` fresh trials
+    candidates: 10
+    trials: 3
+    episodes: ${evaluation.episodes}   # the test's horizon by default (conf/evolution_task/cart_pole.yaml: a shorter one)
+    last: ${evaluation.last}           # scored on the test's last episodes
+    mode: sampled            # sampled (fresh trials) | expected (the exact expectation over the tie-break branches)
 
 ray:
   address: null              # null: start a local Ray; "auto": join a running cluster

@@ -38,6 +38,26 @@ Switches and defaults (choices where the JMLR text is silent or ambiguous):
   a segment of length 1 is copied from the first parent. One child per drawn pair.
 * ``n_offspring`` must lie in ``1 .. m - n_parents`` so that the parents (and the elite) survive.
 
+``scheme="cosyne11"`` follows Gomez's released CoSyNE 1.1 (``CoSyNE.cpp``: ``recombine``, ``getNetworks`` /
+``assignProb``, ``evalPop``, ``handleStagnation``) instead of the JMLR text, step by step:
+
+1. the first generation evaluates the ``m`` initial rows; every later one ``1.5 m`` (the ``m`` survivors and
+   their ``m/2`` children); after ranking, rows past ``m`` (the worst ``m/2``) are dropped;
+2. the top quarter breeds: member ``j`` of ``0 .. m//4 - 1`` mates member ``randint(j)`` (member 0 a random one
+   of the top quarter, itself included), and each pair gives two complementary one-point children (the same cut;
+   head of ``j`` and tail of its mate, and the other way round), appended in that order;
+3. every row from ``m//4`` on, survivors and children alike, is mutated (each weight with probability
+   ``mutation_prob``, ``+ mutation_scale * C``; the release hard-codes the scale 0.3);
+4. rows never yet evaluated (the children; every row after a burst) stay out of the permutation; all others
+   are in it, the best included (``elitism`` and ``permute_offspring`` are JMLR switches, not read here);
+5. stagnation (``stagnation`` generations, null for off): the best fitness since the last burst ("phase
+   best") is pushed each generation; when it is no better than ``stagnation - 1`` generations ago, every row
+   becomes the hall of fame's weights plus Cauchy noise of scale 0.05, this generation's recombination is
+   skipped, and the phase best starts again (at ``-inf``: the release resets it to 0, a fitness our negative
+   returns never beat).
+
+Where we differ from the release, and why, is in ``docs/semantics.md`` ("CoSyNe as released").
+
 A hall of fame keeps the best weights ever evaluated (``best_x``, ``best_f``, ``best_generation``); it is
 monotone non-decreasing in ``best_f``.
 
@@ -57,7 +77,9 @@ from plasticrl.errors import require
 
 from .settings import CoSyNeSettings, defaults
 
-__all__ = ["CoSyNeParams", "CoSyNe", "one_point_crossover", "cauchy_mutation", "permute_subpopulations"]
+SCHEMES = ("jmlr", "cosyne11")
+
+__all__ = ["SCHEMES", "CoSyNeParams", "CoSyNe", "one_point_crossover", "cauchy_mutation", "permute_subpopulations"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +95,8 @@ class CoSyNeParams:
     permute_offspring: bool
     elitism: bool
     init_range: tuple[float, float]
+    scheme: str = "jmlr"
+    stagnation: int | None = 20
     segments: tuple[int, ...] | None = None
 
     @property
@@ -124,6 +148,13 @@ class CoSyNeParams:
         ok = (isinstance(r, Sequence) and len(r) == 2 and all(isinstance(v, (int, float, np.number)) for v in r)
               and math.isfinite(r[0]) and math.isfinite(r[1]) and r[0] < r[1])
         require(ok, f"{prefix}.init_range", f"must be [low, high] with finite low < high, got {r!r}")
+        require(self.scheme in SCHEMES, f"{prefix}.scheme", f"must be one of {list(SCHEMES)}, got {self.scheme!r}")
+        st = self.stagnation
+        require(st is None or (is_int(st) and st >= 2), f"{prefix}.stagnation",
+                f"must be an integer >= 2 (generations without improvement before a burst mutation) or null (off), got {st!r}")
+        if self.scheme == "cosyne11":
+            require(k is None, f"{prefix}.n_offspring",
+                    f"must be null under scheme=cosyne11 (the release makes m/2 children from the top quarter), got {k!r}")
         seg = self.segments
         ok = seg is None or (
             isinstance(seg, Sequence) and len(seg) >= 1 and all(is_int(v) and v >= 1 for v in seg)
@@ -151,6 +182,25 @@ def one_point_crossover(
             child[:, seg] = np.where(tail, p2[:, seg], p1[:, seg])
         start += L
     return child
+
+
+def one_point_pairs(
+    p1: np.ndarray, p2: np.ndarray, segments: Sequence[int], rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """The two complementary children of each pair ``p1[k], p2[k]`` (the release's ``crossoverOnePoint``): one cut
+    per segment, uniform in ``1 .. L-1``; the first child is ``p1``'s head and ``p2``'s tail, the second the other
+    way round (a length-1 segment: the first child from ``p1``, the second from ``p2``)."""
+    c1, c2 = p1.copy(), p2.copy()
+    start = 0
+    for L in segments:
+        if L >= 2:
+            cut = rng.integers(1, L, size=p1.shape[0])
+            tail = np.arange(L)[None, :] >= cut[:, None]
+            seg = slice(start, start + L)
+            c1[:, seg] = np.where(tail, p2[:, seg], p1[:, seg])
+            c2[:, seg] = np.where(tail, p1[:, seg], p2[:, seg])
+        start += L
+    return c1, c2
 
 
 def cauchy_mutation(X: np.ndarray, prob: float, scale: float, rng: np.random.Generator) -> np.ndarray:
@@ -215,13 +265,19 @@ class CoSyNe:
         self.best_x = np.full(n_weights, np.nan)
         self.best_f = -np.inf
         self.best_generation = -1
+        if self.params.scheme == "cosyne11":  # the release's bookkeeping (never evaluated rows; stagnation)
+            self.fresh = np.ones(self.params.population, dtype=bool)
+            self.perf: list[float] = []  # phase-best fitness per generation, newest first (the release's perfQ)
+            self.phase_best = -np.inf
+            self.bursts = 0
 
     @property
     def population(self) -> int:
         return self.params.population
 
     def ask(self) -> np.ndarray:
-        """All ``m`` rows (a copy), shape (m, n)."""
+        """All rows (a copy): ``m`` under the JMLR scheme; under cosyne11 ``m`` in the first generation and
+        ``1.5 m`` after it."""
         return self.P.copy()
 
     def tell(self, fitness: np.ndarray, evaluated: np.ndarray | None = None, lamarckian: bool = True) -> None:
@@ -233,7 +289,7 @@ class CoSyNe:
         used.
         """
         p = self.params
-        m = p.population
+        m = self.P.shape[0]
         f = np.asarray(fitness, dtype=float).reshape(-1)
         if f.shape != (m,):
             raise ValueError(f"fitness: expected shape ({m},), got {np.shape(fitness)}")
@@ -246,6 +302,9 @@ class CoSyNe:
         if f[j] > self.best_f:
             self.best_f, self.best_x, self.best_generation = float(f[j]), phen[j].copy(), self.generation
         rows = phen if (evaluated is not None and lamarckian) else self.P
+        if p.scheme == "cosyne11":
+            self._tell_released(f, rows)
+            return
         # 1. rank, best first (stable: ties keep ask order)
         P = rows[np.argsort(-f, kind="stable")].copy()
         # 2. offspring from two distinct random parents each
@@ -265,6 +324,41 @@ class CoSyNe:
         self.generation += 1
         self.evaluations += m
 
+    def _tell_released(self, f: np.ndarray, rows: np.ndarray) -> None:
+        """One generation of the released CoSyNE 1.1 (module docstring), after the hall of fame is updated."""
+        p, rng = self.params, self.rng
+        n_rows, m = rows.shape[0], p.population
+        self.generation += 1
+        self.evaluations += n_rows
+        # evalPop's stagnation rule: the phase best, pushed each generation
+        self.phase_best = max(self.phase_best, float(np.max(f)))
+        self.perf.insert(0, self.phase_best)
+        st = p.stagnation
+        if st is not None:
+            del self.perf[st:]
+            if len(self.perf) >= st and self.phase_best <= self.perf[st - 1]:
+                # handleStagnation / burstMutate: every row around the best network; recombination skipped
+                self.perf.clear()
+                self.P = self.best_x[None, :] + 0.05 * rng.standard_cauchy((n_rows, p.n_weights))
+                self.fresh = np.ones(n_rows, dtype=bool)
+                self.phase_best = -np.inf
+                self.bursts += 1
+                return
+        # recombine: rank (stable), drop the rows past m, two children per top-quarter member
+        P = rows[np.argsort(-f, kind="stable")][:m].copy()
+        nb = m // 4
+        mates = np.array([rng.integers(nb) if j == 0 else rng.integers(j) for j in range(nb)], dtype=np.int64)
+        c1, c2 = one_point_pairs(P[:nb], P[mates], p.segment_lengths, rng)
+        children = np.empty((2 * nb, p.n_weights))
+        children[0::2], children[1::2] = c1, c2
+        P = np.concatenate([P, children], axis=0)
+        # mutate every row below the top quarter (survivors and children)
+        P[nb:] = cauchy_mutation(P[nb:], p.mutation_prob, p.mutation_scale, rng)
+        # getNetworks: the rows never evaluated (the children) stay out of the permutation
+        self.fresh = np.zeros(P.shape[0], dtype=bool)
+        self.fresh[m:] = True
+        self.P = permute_subpopulations(P, p.permutation_prob, rng, self.fresh)
+
     def run_generation(self, evaluate: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
         """``tell(evaluate(ask()))``; returns the fitness of the generation's rows (ask order)."""
         f = np.asarray(evaluate(self.ask()), dtype=float)
@@ -282,12 +376,15 @@ class CoSyNe:
             "best_f": float(self.best_f),
             "best_generation": int(self.best_generation),
             "rng_state": self.rng.bit_generator.state,
+            **({"fresh": self.fresh.copy(), "perf": np.asarray(self.perf, dtype=float), "phase_best": float(self.phase_best),
+                "bursts": int(self.bursts)} if self.params.scheme == "cosyne11" else {}),
         }
 
     def load_state_dict(self, d: dict) -> None:
         """Restore a :meth:`state_dict` (hyper-parameters come from the constructor, not the state)."""
         P = np.asarray(d["P"], dtype=float)
-        if P.shape != self.P.shape:
+        released = self.params.scheme == "cosyne11"
+        if P.shape[1:] != self.P.shape[1:] or (P.shape[0] != self.P.shape[0] and not released):
             raise ValueError(f"state_dict: population shape {P.shape} differs from {self.P.shape}")
         self.P = P.copy()
         self.generation = int(d["generation"])
@@ -296,4 +393,9 @@ class CoSyNe:
         self.best_f = float(d["best_f"])
         self.best_generation = int(d["best_generation"])
         self.rng.bit_generator.state = d["rng_state"]
+        if released:
+            self.fresh = np.asarray(d["fresh"], dtype=bool).copy()
+            self.perf = [float(v) for v in np.asarray(d["perf"], dtype=float).reshape(-1)]
+            self.phase_best = float(d["phase_best"])
+            self.bursts = int(d["bursts"])
 

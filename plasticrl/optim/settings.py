@@ -36,6 +36,8 @@ class CoSyNeSettings:
     permute_offspring: bool = True  # JMLR p. 956 "permuted all members"
     elitism: bool = True  # best row kept out of the permutation (docs/semantics.md)
     init_range: List[float] = field(default_factory=lambda: [-1.0, 1.0])
+    scheme: str = "jmlr"  # jmlr (JMLR 2008 Algorithm 2, as before) | cosyne11 (Gomez's released CoSyNE 1.1, CoSyNE.cpp)
+    stagnation: Optional[int] = 20  # cosyne11's burst-mutation window in generations (the release's main: 20); null: off
 
 
 @dataclass

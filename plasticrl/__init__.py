@@ -18,7 +18,17 @@ from .kernel_cache import kernel_cache_dir
 __version__ = "0.1.0"
 __all__ = ["PlasticAgent", "evolve", "kernel_cache_dir", "make_task", "test_rule", "__version__"]
 
-_kernel_cache.install()
+
+def _help_only() -> bool:
+    """The console script asked only for ``--help`` (plasticrl.cli answers it from the config files): no kernel
+    cache, no gymnasium registration, so the answer comes before numba would have loaded."""
+    import sys
+
+    return sys.argv[0].rsplit("/", 1)[-1] == "plasticrl" and sys.argv[1:] in (["--help"], ["-h"])
+
+
+if not _help_only():
+    _kernel_cache.install()
 
 _API = ("evolve", "make_task", "test_rule", "compose_job")
 
@@ -43,4 +53,5 @@ def _register_gym() -> None:
     register_envs()
 
 
-_register_gym()
+if not _help_only():
+    _register_gym()

@@ -33,6 +33,42 @@ def _starting(signum, frame):  # SIGTERM / SIGINT while the modules below load (
 #: (pytest, a notebook) keeps its own handlers.
 _EARLY = {s: signal.signal(s, _starting) for s in (signal.SIGTERM, signal.SIGINT)} if Path(sys.argv[0]).name == "plasticrl" else {}
 
+#: The groups a user picks, in the order ``--help`` lists them (``+`` where the group is not in the defaults list).
+#: Schemas (``*_schema``) and the groups chosen by the task's name (optimizer_task, evaluation_task, ...) stay out.
+HELP_GROUPS = (("task", ""), ("agent", ""), ("optimizer", ""), ("rule", ""), ("experiment", "+"), ("reading", "+"))
+
+
+def _choice_line(path: Path) -> str:
+    """A config file's first comment line that says something (not a ``@package`` directive), shortened."""
+    for line in path.read_text().splitlines():
+        text = line.lstrip("# ").strip() if line.startswith("#") else ""
+        if text and not text.startswith("@package"):
+            return text if len(text) <= 96 else text[:93].rsplit(" ", 1)[0] + " ..."
+    return ""
+
+
+def quick_help(conf: Path) -> str:
+    """``plasticrl --help`` without Hydra or numba: config.yaml's help header and footer, and every group and
+    choice a user picks with its file's first comment line."""
+    import yaml
+
+    helpcfg = yaml.safe_load((conf / "config.yaml").read_text())["hydra"]["help"]
+    out = [helpcfg["header"].rstrip(), "", "Groups and choices (group=choice; '+group=choice' for a group not chosen by default):"]
+    for group, plus in HELP_GROUPS:
+        out.append(f"  {plus}{group}=")
+        for path in sorted((conf / group).glob("*.yaml")):
+            if not path.stem.endswith("_schema"):
+                out.append(f"    {path.stem:<17} {_choice_line(path)}")
+    out += ["", "Any key is one override away (foo.bar=value): seed, observability, evolution.*, evaluation.*, policy.*, ...",
+            "plasticrl --help <overrides> shows the composed config with Hydra's help.",
+            helpcfg["footer"].rstrip()]
+    return "\n".join(out) + "\n"
+
+
+if _EARLY and sys.argv[1:] in (["--help"], ["-h"]):  # the console script's bare --help: seconds sooner without Hydra
+    sys.stdout.write(quick_help(Path(__file__).resolve().parent / "conf"))
+    sys.exit(0)
+
 import hydra  # noqa: E402
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback

@@ -94,6 +94,21 @@ FIGURE2A_EPISODES: int = 1500
 GEN_LEVEL_LABELS: dict[float, str] = {0.0: "E", 0.25: "E-M", 0.5: "M", 0.75: "M-H", 1.0: "H"}
 
 
+#: Section 3.5's fitness window: (episodes of a fitness trial, the last ones it averages): episodes 8-10 of 10 on
+#: the stationary tasks, all 350 on the NS task. The report reads the test over the same episodes.
+FITNESS_WINDOW: dict[str, tuple[int, int]] = {"mountain_car": (10, 3), "acrobot": (10, 3), "cart_pole": (10, 3),
+                                              "mountain_car_vp": (10, 3), "ns_mountain_car": (350, 350)}
+
+#: The test curve's first episodes, shown beside the last ones, so a drift after the fitness's horizon is visible.
+FIRST_EPISODES: int = 50
+
+
+def fitness_window(task: str) -> tuple[int, int]:
+    """``(first, stop)``: the 0-based episodes of a test trial that Section 3.5's fitness scores for ``task``."""
+    episodes, last = FITNESS_WINDOW.get(str(task), (10, 3))
+    return episodes - last, episodes
+
+
 def last_episodes(task: str) -> int:
     """Window (number of final episodes) Table 2 averages over for ``task``."""
     return LAST_EPISODES.get(str(task), DEFAULT_LAST_EPISODES)

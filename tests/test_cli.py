@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -242,3 +243,29 @@ def test_a_finished_run_is_tested_again_when_its_test_settings_change(tmp_path, 
     assert res.returncode == 0, res.stderr[-2000:]
     assert "done earlier" not in res.stdout
     assert pd.read_parquet(out / "online.parquet")["trial"].nunique() == 3
+
+
+def test_help_lists_the_groups_and_choices_a_user_picks_and_loads_neither_hydra_nor_numba():
+    script = Path(sys.executable).with_name("plasticrl")
+    if not script.exists():
+        pytest.skip("no console script beside this interpreter")
+    res = subprocess.run([sys.executable, "-X", "importtime", str(script), "--help"], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    loaded = {line.split("|")[-1].strip() for line in res.stderr.splitlines() if line.startswith("import time:")}
+    assert not {m for m in loaded if m.split(".")[0] in ("numba", "hydra", "omegaconf", "gymnasium", "pandas")}
+    out = res.stdout
+    from plasticrl.config import CONF_DIR
+
+    for group in ("task", "agent", "optimizer", "rule", "experiment", "reading"):
+        assert f"{group}=\n" in out
+        for path in Path(CONF_DIR, group).glob("*.yaml"):
+            if not path.stem.endswith("_schema"):
+                line = next(x for x in out.splitlines() if x.strip().startswith(path.stem + " "))
+                assert len(line.split(None, 1)) == 2, line  # every choice has its line
+    for internal in ("_schema", "optimizer_task", "evaluation_task", "evolution_task", "reproduction=", "sarsa="):
+        assert internal not in out
+    assert out.startswith("plasticrl: evolved nonlinear local RL rules")
+    # with overrides, Hydra's own help (the composed config) answers
+    full = subprocess.run([str(script), "--help", "task=acrobot"], capture_output=True, text=True, timeout=300)
+    assert full.returncode == 0 and "name: acrobot" in full.stdout

@@ -381,3 +381,20 @@ def test_the_reproductions_cells_are_compared_with_the_studys_runs_of_the_same_s
     assert body[0][-1] == "equal" and body[1][-1] == "not run"
     assert body[2][4] == "equal" and "differs by +0.5" in body[2][6]
     assert lines[-1] == "2 of the 3 values the study also measured are equal to it (1 the study did not run)."
+
+
+def test_horizon_values_read_the_fitness_window_and_the_first_50_episodes_by_hand():
+    from plasticrl.report.report import horizon_values, table2_seeds
+
+    a = -np.arange(1000.0)  # episode e returns -e
+    b = np.full(1000, -5.0)
+    ns = np.r_[np.full(350, -100.0), np.full(2650, -1.0)]
+    df = online([("rule_final", "acrobot", 0, a), ("rule_final", "acrobot", 1, b), ("rule_final", "ns_mountain_car", 0, ns)])
+    h = horizon_values(df).set_index(["task", "agent"])
+    # Section 3.5 scores episodes 8-10 (0-based 7, 8, 9): trial 0 -8, trial 1 -5
+    assert h.loc[("acrobot", "rule_final"), "fitness_window"] == pytest.approx((-8.0 + -5.0) / 2)
+    assert h.loc[("acrobot", "rule_final"), "first_50"] == pytest.approx((-24.5 + -5.0) / 2)
+    assert h.loc[("ns_mountain_car", "rule_final"), "fitness_window"] == -100.0  # all 350 episodes
+    seeds = table2_seeds(df)
+    assert list(seeds.columns[-2:]) == ["fitness_window", "first_50"]
+    assert seeds.set_index("task").loc["acrobot", "value"] == pytest.approx(((-a[-200:]).mean() * -1 + -5.0) / 2)

@@ -103,3 +103,49 @@ def test_figure1_legend_names_the_generations_that_ran(tmp_path, monkeypatch):
     monkeypatch.setattr(figures, "_plot_online", lambda ax, onl, n=None, labels=None: (seen.append(labels), real(ax, onl, n, labels)))
     figures.figure1(evo, df, tmp_path / "f.png")
     assert seen == [{"rule_final": "Rule (Gen 30)", "sarsa_full": "SARSA (full)"}]
+
+
+def test_the_protocol_grid_summary_reads_each_run_folder_as_its_tables_say(tmp_path):
+    """`python -m plasticrl.report protocol`: one cells.csv row per run folder, each value against the run's own
+    tables, and a U-test row per factor."""
+    from omegaconf import OmegaConf
+
+    from plasticrl.experiment import prepare
+    from plasticrl.report.__main__ import main as report_main
+
+    from .conftest import compose_cfg
+
+    small = ["task=mountain_car", "evolution.trials=2", "evolution.generations=3", "optimizer.population=8",
+             "evaluation.trials=2", "evaluation.episodes=12", "evaluation.progress=false", "task.max_steps=150"]
+    cells = {("jmlr", "best_ever"): [], ("cosyne11", "validated"): ["evolution.validation.candidates=2",
+                                                                     "evolution.validation.trials=2"]}
+    for (scheme, select), extra in cells.items():
+        for seed in (0, 1):
+            overrides = [*small, f"optimizer.scheme={scheme}", f"evolution.select={select}", f"seed={seed}", *extra]
+            out = tmp_path / "mountain_car" / f"{scheme}_{select}" / f"s{seed}"
+            cfg = compose_cfg(*overrides)
+            prepare(cfg.copy()).run(out)
+            (out / ".hydra").mkdir()
+            OmegaConf.save(cfg, out / ".hydra" / "config.yaml")
+            OmegaConf.save(OmegaConf.create(overrides), out / ".hydra" / "overrides.yaml")
+    assert report_main(["protocol", str(tmp_path), "--out", str(tmp_path / "sum")]) == 0
+    got = pd.read_csv(tmp_path / "sum" / "cells.csv")
+    assert len(got) == 4 and set(got["scheme"]) == {"jmlr", "cosyne11"}
+    for row in got.itertuples():
+        run = tmp_path / "mountain_car" / f"{row.scheme}_{row.select}" / f"s{row.seed}"
+        online = pd.read_parquet(run / "online.parquet")
+        final = online[online["agent"] == "rule_final"]
+        assert row.last == pytest.approx(final[final["episode"] >= 12 - 12].groupby("trial")["return"].mean().mean())
+        assert row.fitness_window == pytest.approx(final[final["episode"].between(7, 9)].groupby("trial")["return"].mean().mean())
+        evo = pd.read_parquet(run / "evolution.parquet")
+        assert row.train_evaluations == evo["evaluations"].sum()
+        if row.select == "validated":
+            val = pd.read_parquet(run / "validation.parquet")
+            assert row.validation_mean == pytest.approx(val["val_mean"].max()) and row.validation_trials == 2 * 2 * 2
+            assert row.train_evaluations == 2 * (8 + 12 + 12)  # cosyne11: m, then 1.5 m
+        else:
+            assert np.isnan(row.validation_mean) and row.train_evaluations == 2 * 3 * 8
+        assert row.command.startswith("plasticrl task=mountain_car") and f"seed={row.seed}" in row.command
+    md = (tmp_path / "sum" / "protocol.md").read_text()
+    assert "| mountain_car | select |" not in md  # each factor needs both levels under the other held
+    assert "| mountain_car | jmlr | best_ever | 2 |" in md and "| mountain_car | cosyne11 | validated | 2 |" in md

@@ -10,6 +10,7 @@
                                                          one transfer / general / leave-one-out report over several runs
     python -m plasticrl.report families ROOT [--out O] [--figure F.png]
                                                          the families grid's cells.csv, curves.csv, table and figure
+    python -m plasticrl.report protocol ROOT [--out O]   issue 34's grid (selection x CoSyNe scheme): cells.csv, protocol.md
 
 ``redraw`` may be named too (``python -m plasticrl.report redraw DIR``). A bad folder is a one-line error
 (exit 2).
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 
-COMMANDS = ("redraw", "docs", "study", "general", "families")
+COMMANDS = ("redraw", "docs", "study", "general", "families", "protocol")
 
 
 def _redraw(args, argv) -> int:
@@ -81,6 +82,13 @@ def _families(args, argv) -> int:
     return 0
 
 
+def _protocol(args, argv) -> int:
+    from .protocol import write_protocol
+
+    print(f"wrote {write_protocol(Path(args.root), Path(args.out) if args.out else None)}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m plasticrl.report", description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog="\n".join(__doc__.splitlines()[2:]))
@@ -110,6 +118,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="where cells.csv, curves.csv go (default: ROOT)")
     p.add_argument("--figure", help="also draw the figure to this path (PNG)")
     p.set_defaults(run=_families)
+    p = sub.add_parser("protocol", help="issue 34's grid: the final rule's selection x the CoSyNe scheme")
+    p.add_argument("root", help="the grid's folder (<task>/<scheme>_<select>/s<seed>/ run folders)")
+    p.add_argument("--out", help="where cells.csv and protocol.md go (default: ROOT)")
+    p.set_defaults(run=_protocol)
     return ap
 
 

@@ -34,7 +34,7 @@ from plasticrl.errors import ConfigError
 from .. import paper
 from . import figures
 from ..io import PARTS_LOG, read_parts_log, write_parquet
-from ..stats import run_values
+from ..stats import RUN_COLUMNS, run_values
 from ..provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
 from .common import duration, gap as relative_gap, header, write_csv, write_markdown
 from ..stats import per_trial_means
@@ -368,7 +368,8 @@ def read_tables(paths: Iterable[Path]) -> pd.DataFrame | None:
 
 
 #: ``table2.csv``'s columns (one row per Table 2 cell; committed under docs/results/reproduce/<budget>/).
-TABLE2_CSV_COLUMNS = ("task", "agent", "reading", "budget", "seeds", "median", "min", "max", "paper")
+TABLE2_CSV_COLUMNS = ("task", "agent", "reading", "budget", "seeds", "median", "min", "max", "paper", "fitness_window",
+                      "first_50")
 
 #: Agents trained by evolution (their budget names trials x generations); the readings touch only rules.
 EVOLVED_AGENTS = ("rule_gen0", "rule_final", "rule_profile_gen0", "rule_profile")
@@ -418,7 +419,7 @@ def task_budgets(online_paths: Iterable[Path], evolution_df: pd.DataFrame | None
 
 
 #: ``table2_seeds.csv``'s columns: each run's (seed's) Table 2 value, from which ``table2.csv``'s cells are pooled.
-TABLE2_SEEDS_COLUMNS = ("task", "agent", "reading", "seed", "run", "trials", "value")
+TABLE2_SEEDS_COLUMNS = ("task", "agent", "reading", "seed", "run", "trials", "value", "fitness_window", "first_50")
 
 
 def _readings(online_df: pd.DataFrame):
@@ -437,6 +438,9 @@ def table2_seeds(online_df: pd.DataFrame) -> pd.DataFrame:
     value (:func:`plasticrl.stats.run_values`), so that a committed cell can be compared seed by seed with
     another command's run of the same settings."""
     values = run_values(online_df).astype({"task": str, "agent": str})
+    horizons = horizon_values(online_df)
+    keys = [c for c in ("task", "agent", *RUN_COLUMNS) if c in values.columns and c in horizons.columns]
+    values = values.merge(horizons, on=keys, how="left")
     reading = _readings(online_df)
     values["reading"] = [reading(t, a) for t, a in zip(values["task"], values["agent"])]
     for c in ("seed", "run"):
@@ -445,18 +449,40 @@ def table2_seeds(online_df: pd.DataFrame) -> pd.DataFrame:
     return values[list(TABLE2_SEEDS_COLUMNS)].sort_values(["task", "agent", "seed"], kind="stable").reset_index(drop=True)
 
 
+def horizon_values(online_df: pd.DataFrame) -> pd.DataFrame:
+    """One row per (task, agent, run): ``fitness_window``, the test's mean return over the episodes Section 3.5's
+    fitness scores (:func:`plasticrl.paper.fitness_window`: episodes 8-10, all 350 on the NS task), and
+    ``first_50``, over its first :data:`~plasticrl.paper.FIRST_EPISODES` episodes (the mean over trials of each
+    trial's mean): beside Table 2's last episodes, they show whether the curve drifts after the fitness's horizon."""
+    df = online_df.astype({"task": str, "agent": str})
+    keys = ["task", "agent", *(c for c in RUN_COLUMNS if c in df.columns)]
+    out = []
+    for key, g in df.groupby(keys, sort=True, observed=True):
+        lo, hi = paper.fitness_window(key[0])
+        row = dict(zip(keys, key))
+        for name, (a, b) in (("fitness_window", (lo, hi)), ("first_50", (0, paper.FIRST_EPISODES))):
+            sel = g[(g["episode"] >= a) & (g["episode"] < b)]
+            row[name] = float(sel.groupby("trial")["return"].mean().mean()) if len(sel) else float("nan")
+        out.append(row)
+    return pd.DataFrame(out, columns=[*keys, "fitness_window", "first_50"])
+
+
 def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str, Mapping]) -> pd.DataFrame:
     """Table 2 as ``table2.csv`` (:data:`TABLE2_CSV_COLUMNS`): one row per (task, agent) of :func:`table2_long`;
     ``reading`` as :func:`_readings` gives it; ``seeds`` the runs pooled in the cell."""
     reading_of = _readings(online_df)
+    horizons = horizon_values(online_df)
     records = []
     for r in long.itertuples(index=False):
         task, agent = str(r.task), str(r.agent)
         reading = reading_of(task, agent)
         b = budgets.get(task, {})
+        h = horizons[(horizons["task"] == task) & (horizons["agent"] == agent)]
         records.append({"task": task, "agent": agent, "reading": reading,
                         "budget": b.get("evolved" if agent in EVOLVED_AGENTS else "other", ""),
-                        "seeds": int(r.runs), "median": r.median, "min": r.min, "max": r.max, "paper": r.paper})
+                        "seeds": int(r.runs), "median": r.median, "min": r.min, "max": r.max, "paper": r.paper,
+                        "fitness_window": float(h["fitness_window"].median()) if len(h) else float("nan"),
+                        "first_50": float(h["first_50"].median()) if len(h) else float("nan")})
     return pd.DataFrame(records, columns=list(TABLE2_CSV_COLUMNS))
 
 

@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 CLI    := $(VENV)/bin/plasticrl
 STAMP  := $(VENV)/.installed
 
-.PHONY: install lint run test test-slow bench reproduce reproduce-quick study report clean
+.PHONY: install lint run test test-slow rules bench reproduce reproduce-quick study report clean
 
 install: $(STAMP)
 
@@ -53,6 +53,12 @@ DIR ?=
 report: install
 	$(PY) -m plasticrl.report docs
 	@if [ -n "$(DIR)" ]; then $(PY) -m plasticrl.report $(DIR); fi
+
+# Published rules (plasticrl/zoo, also ./rules): every evolved run under DIR as zoo:<task>/<reading>/s<seed>.
+# make rules DIR=outputs/reproduce/paper regenerates them from a rerun of the reproduction.
+rules: install
+	$(PY) -m plasticrl.zoo publish $(DIR)
+	$(PY) -m plasticrl.zoo list
 
 clean:  # the environment and the compiled kernels; results in outputs/ are kept
 	rm -rf $(VENV) multirun "$${XDG_CACHE_HOME:-$$HOME/.cache}/plasticrl"

@@ -7,7 +7,7 @@ episode's last transition (terminated or truncated); ``reset_trial()`` starts a 
 kernels' (tests/test_gym_task.py): the same rule and seeds under ``plasticrl task=gym task.id=CartPole-v1
 task.observe=[0,2]`` give the same returns.
 
-    python examples/plastic_agent.py [rule.json]     # a saved rule (rule_final.json of a run), else a fixed one
+    python examples/plastic_agent.py [rule]    # a published rule (zoo:<task>/<reading>/s<seed>) or a rule file, else a fixed one
 """
 
 import sys
@@ -17,9 +17,8 @@ import numpy as np
 
 import plasticrl
 from plasticrl.gym_task import env_seed
-from plasticrl.io import load_rule
 
-weights = load_rule(sys.argv[1], 3, 1) if len(sys.argv) > 1 else np.array([0.3, -0.8, -0.1, 0.5, -0.2, 0.4])
+weights = plasticrl.load_rule(sys.argv[1]) if len(sys.argv) > 1 else np.array([0.3, -0.8, -0.1, 0.5, -0.2, 0.4])
 env = gymnasium.make("CartPole-v1")
 agent = plasticrl.PlasticAgent(weights, env.observation_space, env.action_space, observe=[0, 2], seed=0)
 for episode in range(10):

@@ -16,7 +16,7 @@ from . import kernel_cache as _kernel_cache
 from .kernel_cache import kernel_cache_dir
 
 __version__ = "0.1.0"
-__all__ = ["PlasticAgent", "evolve", "kernel_cache_dir", "make_task", "test_rule", "__version__"]
+__all__ = ["PlasticAgent", "evolve", "kernel_cache_dir", "load_rule", "make_task", "test_rule", "__version__"]
 
 
 def _help_only() -> bool:
@@ -38,6 +38,10 @@ def __getattr__(name):  # the API on first use: `import plasticrl` stays light
         from . import api
 
         return getattr(api, name)
+    if name == "load_rule":  # a published rule (zoo:<task>/<reading>/s<seed>) or a rule file's weights
+        from .zoo import load_rule
+
+        return load_rule
     if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.agent)
         from .agent import PlasticAgent
 

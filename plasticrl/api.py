@@ -120,8 +120,8 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
               progress: bool = True, label: str = "rule", **overrides) -> pd.DataFrame:
     """Section 3.4's testing phase of one rule: the ``online.parquet`` table (one row per trial and episode).
 
-    ``weights``: the rule's weight vector, ``"paper"`` (Table 4's rule for ``task``) or the path of a
-    saved rule file; ``overrides`` choose the reading (``rule="eq2"``, ``policy__output="onehot"``, ...).
+    ``weights``: the rule's weight vector, ``"paper"`` (Table 4's rule for ``task``), a published rule
+    (``"zoo:mountain_car/default/s0"``) or the path of a saved rule file; ``overrides`` choose the reading (``rule="eq2"``, ``policy__output="onehot"``, ...).
     """
     from .agents.rule import paper_weights
     from .io import load_rule
@@ -132,8 +132,10 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
     tk = make_any_task(cfg)
     rule = rule_settings(cfg)
     if isinstance(weights, (str, Path)):
-        w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(weights), rule.form, rule.window,
-                                                                                            n_synapses=tk.n_synapses)
+        from .zoo import resolve
+
+        w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(resolve(str(weights))), rule.form,
+                                                                                   rule.window, n_synapses=tk.n_synapses)
     else:
         w = np.asarray(weights, dtype=np.float64)
     cfg.seed, cfg.evaluation.trials, cfg.evaluation.episodes = int(seed), int(trials), int(episodes)

@@ -493,6 +493,9 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         f0, x0, k0 = max(state["gen0"], key=lambda t: t[0])
         fF, xF, kF = max(state["best"], key=lambda t: t[0])
         meta = dict(task=task.name, optimizer=str(cfg.optimizer.name), seed=seed)
+        scheme = OmegaConf.select(cfg, "optimizer.scheme", default="jmlr")
+        if scheme != "jmlr":  # rule files of the default scheme stay as they were
+            meta["scheme"] = str(scheme)
         save_rule(out / "rule_gen0.json", x0, rule.form, rule.window, fitness=f0, evolutionary_trial=k0, generation=0,
                   n_synapses=task.n_synapses, **meta)
         final_meta = dict(generation=n_gen - 1)

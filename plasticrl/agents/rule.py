@@ -26,11 +26,14 @@ def paper_weights(task_name: str, rule: RuleSettings) -> np.ndarray:
 def rule_weights(cfg: DictConfig, task: Task, rule: RuleSettings) -> tuple[np.ndarray, str]:
     """The rule to test and its agent label: Table 4's (``paper``) or a saved rule file."""
     src = cfg.agent.weights
-    require(isinstance(src, str) and src != "", "agent.weights", f"must be 'paper' or the path of a saved rule file, got {src!r}")
+    require(isinstance(src, str) and src != "", "agent.weights",
+            f"must be 'paper', a published rule (zoo:<task>/<reading>/s<seed>) or the path of a saved rule file, got {src!r}")
     if src == "paper":
         w, label = paper_weights(task.name, rule), "rule_paper"
     else:
-        w, label = load_rule(src, rule.form, rule.window, n_synapses=task.n_synapses), "rule_file"
+        from ..zoo import resolve
+
+        w, label = load_rule(str(resolve(src)), rule.form, rule.window, n_synapses=task.n_synapses), "rule_file"
     return w, str(cfg.agent.label or label)
 
 

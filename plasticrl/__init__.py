@@ -12,8 +12,8 @@ Importing the package also registers the gymnasium environments (``plasticrl/Acr
 gymnasium is installed (:mod:`plasticrl.gym_envs`).
 """
 
-from . import kernel_cache as _kernel_cache
-from .kernel_cache import kernel_cache_dir
+from plasticrl import kernel_cache as _kernel_cache
+from plasticrl.kernel_cache import kernel_cache_dir
 
 __version__ = "0.1.0"
 __all__ = ["PlasticAgent", "evolve", "kernel_cache_dir", "load_rule", "make_task", "test_rule", "__version__"]
@@ -35,15 +35,15 @@ _API = ("evolve", "make_task", "test_rule", "compose_job")
 
 def __getattr__(name):  # the API on first use: `import plasticrl` stays light
     if name in _API:
-        from . import api
+        from plasticrl import api
 
         return getattr(api, name)
     if name == "load_rule":  # a published rule (zoo:<task>/<reading>/s<seed>) or a rule file's weights
-        from .zoo import load_rule
+        from plasticrl.zoo import load_rule
 
         return load_rule
     if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.agent)
-        from .agent import PlasticAgent
+        from plasticrl.agent import PlasticAgent
 
         return PlasticAgent
     raise AttributeError(f"module 'plasticrl' has no attribute {name!r}")
@@ -51,7 +51,7 @@ def __getattr__(name):  # the API on first use: `import plasticrl` stays light
 
 def _register_gym() -> None:
     try:
-        from .gym_envs import register_envs
+        from plasticrl.gym_envs import register_envs
     except ImportError:  # the module is optional
         return
     register_envs()

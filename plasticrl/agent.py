@@ -30,11 +30,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .envs.core import observe
-from .errors import require
-from .policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
-from .rng import stream_seed
-from .rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_NAMES, RuleSettings,
+from plasticrl.envs.core import observe
+from plasticrl.errors import require
+from plasticrl.policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
+from plasticrl.rng import stream_seed
+from plasticrl.rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_NAMES, RuleSettings,
                    presynaptic, rule_update)
 
 __all__ = ["AgentState", "PlasticAgent", "SCALES", "agent_kernel", "new_state", "obs_scaling"]

@@ -24,12 +24,12 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from .agents.common import Result, TestSpec, make_simulator, rule_settings, run_id, run_test_phase
-from .config import compose
-from .envs import Task, build_task
-from .experiment import prepare, set_threads
-from .lock import run_lock
-from .provenance import invocation
+from plasticrl.agents.common import Result, TestSpec, make_simulator, rule_settings, run_id, run_test_phase
+from plasticrl.config import compose
+from plasticrl.envs import Task, build_task
+from plasticrl.experiment import prepare, set_threads
+from plasticrl.lock import run_lock
+from plasticrl.provenance import invocation
 
 __all__ = ["compose_job", "evolve", "make_task", "override_strings", "run_config", "test_rule"]
 
@@ -85,7 +85,7 @@ def make_task(name: str, observability: str = "partial", config_dir: str | None 
     (``max_steps=500``, ``physics__n_actions=2``)."""
     cfg = compose_job([f"task={name}"], config_dir, **{f"task__{k}": v for k, v in overrides.items()})
     if name == "gym":
-        from .gym_task import build_gym_task
+        from plasticrl.gym_task import build_gym_task
 
         return build_gym_task(cfg.task)
     return build_task(cfg.task, observability)
@@ -123,16 +123,16 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
     ``weights``: the rule's weight vector, ``"paper"`` (Table 4's rule for ``task``), a published rule
     (``"zoo:mountain_car/default/s0"``) or the path of a saved rule file; ``overrides`` choose the reading (``rule="eq2"``, ``policy__output="onehot"``, ...).
     """
-    from .agents.rule import paper_weights
-    from .io import load_rule
+    from plasticrl.agents.rule import paper_weights
+    from plasticrl.io import load_rule
 
     cfg = compose_job([f"task={task}"] + override_strings(**overrides))
-    from .experiment import make_any_task
+    from plasticrl.experiment import make_any_task
 
     tk = make_any_task(cfg)
     rule = rule_settings(cfg)
     if isinstance(weights, (str, Path)):
-        from .zoo import resolve
+        from plasticrl.zoo import resolve
 
         w = paper_weights(tk.name, rule) if str(weights) == "paper" else load_rule(str(resolve(str(weights))), rule.form,
                                                                                    rule.window, n_synapses=tk.n_synapses)

@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .rng import randint, stream_seed
+from plasticrl.rng import randint, stream_seed
 
 
 @njit(cache=True)

@@ -74,15 +74,15 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from .config import CONF_DIR, GROUPS, SPECIALISING, options
-from .errors import EXIT_UNAVAILABLE, EXIT_WRITE, ClusterLost, ConfigError, WriteError
-from .faults import Interrupted, interruptible
-from .lock import check_free
+from plasticrl.config import CONF_DIR, GROUPS, SPECIALISING, options
+from plasticrl.errors import EXIT_UNAVAILABLE, EXIT_WRITE, ClusterLost, ConfigError, WriteError
+from plasticrl.faults import Interrupted, interruptible
+from plasticrl.lock import check_free
 
 
 def say(message: str) -> None:
     """Print ``plasticrl: error: <message>`` on a line of its own (after any unfinished progress line)."""
-    from .progress import end_line
+    from plasticrl.progress import end_line
 
     end_line()
     print(f"plasticrl: error: {message}", file=sys.stderr, flush=True)
@@ -173,7 +173,7 @@ def precheck(argv: list[str]) -> None:
     """
     overrides, config_dir, multirun, info = split_argv(argv)
     if config_dir:
-        from .envs.family import add_search_dir
+        from plasticrl.envs.family import add_search_dir
 
         add_search_dir(config_dir)  # task family modules beside the user's configs (plasticrl.envs.family)
     for o in overrides:
@@ -186,7 +186,7 @@ def precheck(argv: list[str]) -> None:
                     fail(f"{key}: unknown choice {v!r}; allowed: {', '.join(allowed)}")
     if info:
         return
-    from .experiment import prepare
+    from plasticrl.experiment import prepare
 
     hydra_overrides = [o for o in overrides if o.startswith(("hydra.", "hydra/"))]
     plain = [o for o in overrides if not o.startswith(("hydra.", "hydra/"))]
@@ -309,7 +309,7 @@ def _keys_beside(key: str, overrides: list[str]) -> str:
     """``; the keys of <parent>: a, b, c`` in the config the group choices of ``overrides`` compose."""
     from omegaconf import DictConfig, OmegaConf
 
-    from .config import compose
+    from plasticrl.config import compose
 
     parent = key.rpartition(".")[0]
     try:
@@ -381,10 +381,10 @@ def _log(lines: list[str]) -> None:
 def _app(cfg: DictConfig) -> None:
     from hydra.types import RunMode
 
-    from .api import run_config
+    from plasticrl.api import run_config
 
     hc = HydraConfig.get()
-    from .envs.family import add_search_dir
+    from plasticrl.envs.family import add_search_dir
 
     for entry in hc.searchpath:  # --config-dir: also where a launcher's fresh process finds the task families
         if str(entry).startswith("file://"):
@@ -478,7 +478,7 @@ def main() -> None:
             precheck(argv)
             _app()
         except Interrupted as sig:
-            from .progress import end_line
+            from plasticrl.progress import end_line
 
             end_line()
             print("\n".join(interrupted_lines(sig, argv)), file=sys.stderr)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from .errors import ConfigError
+from plasticrl.errors import ConfigError
 
 CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 GROUPS = ("task", "agent", "optimizer", "rule", "experiment", "reading")
@@ -25,7 +25,7 @@ def register_schemas() -> None:
     """The structured configs behind ``conf/optimizer/*.yaml`` (each optimizer's keys defined once)."""
     from hydra.core.config_store import ConfigStore
 
-    from .optim.settings import SETTINGS
+    from plasticrl.optim.settings import SETTINGS
 
     cs = ConfigStore.instance()
     for name, cls in SETTINGS.items():
@@ -49,7 +49,7 @@ def compose(overrides=(), config_dir: str | None = None) -> DictConfig:
 
     overrides = list(overrides)
     if config_dir is not None:
-        from .envs.family import add_search_dir
+        from plasticrl.envs.family import add_search_dir
 
         add_search_dir(config_dir)  # a task family module beside the user's configs (plasticrl.envs.family)
         overrides.append(f"hydra.searchpath=[file://{Path(config_dir).resolve()}]")

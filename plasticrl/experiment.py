@@ -10,10 +10,10 @@ from importlib import import_module
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError
 
-from .agents.common import Job
-from .config import config_int
-from .envs import build_task
-from .errors import ConfigError, require
+from plasticrl.agents.common import Job
+from plasticrl.config import config_int
+from plasticrl.envs import build_task
+from plasticrl.errors import ConfigError, require
 
 #: agent name -> the module that prepares its job
 AGENTS = {
@@ -28,7 +28,7 @@ AGENTS = {
 
 def prepare(cfg: DictConfig) -> Job:
     """Validate ``cfg`` completely and return the job; raises :class:`ConfigError`."""
-    from .gym_task import check_gym_agent, is_gym_task
+    from plasticrl.gym_task import check_gym_agent, is_gym_task
 
     if is_gym_task(cfg.get("task")):  # before resolving: other agents' nodes (sarsa: ${task}) do not resolve on task=gym
         check_gym_agent(OmegaConf.select(cfg, "agent.name"))
@@ -52,7 +52,7 @@ def prepare(cfg: DictConfig) -> Job:
 def make_any_task(cfg: DictConfig):
     """``cfg.task`` as a task: one of our families (:func:`~plasticrl.envs.build_task`), or a gymnasium env
     (``task=gym``: :func:`~plasticrl.gym_task.build_gym_task`, after the checks of the rest of the job)."""
-    from .gym_task import build_gym_task, check_gym_job, is_gym_task
+    from plasticrl.gym_task import build_gym_task, check_gym_job, is_gym_task
 
     if is_gym_task(cfg.task):
         check_gym_job(cfg)

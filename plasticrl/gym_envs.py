@@ -34,8 +34,8 @@ except ImportError:  # the optional extra is not installed
     spaces = None
 
 if TYPE_CHECKING:
-    from .envs import Task
-from .errors import ConfigError
+    from plasticrl.envs import Task
+from plasticrl.errors import ConfigError
 
 # gymnasium id -> task config name (conf/task/<name>.yaml)
 ENV_IDS = {
@@ -60,7 +60,7 @@ def state_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
       threshold by one step's motion, so neither ``x`` nor ``theta`` has a bound that holds for every
       physics a config may set (gymnasium's ``+-2 x threshold`` is a practical bound, not a true one).
     """
-    from .envs import acrobot, core, mountain_car
+    from plasticrl.envs import acrobot, core, mountain_car
 
     lv = task.levels
     if task.family_id == core.MOUNTAIN_CAR:
@@ -88,7 +88,7 @@ def observation_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
     A family from outside the package gives the bounds of its observables with ``bounds(col)``
     (:mod:`plasticrl.envs.family`); without it they are unbounded.
     """
-    from .envs.family import FamilyHandle
+    from plasticrl.envs.family import FamilyHandle
 
     if isinstance(task.family_id, FamilyHandle):
         module = task.family_id.module
@@ -137,7 +137,7 @@ class PlasticEnv(_EnvBase):
 
     def __init__(self, task: Task):
         _require_gymnasium()
-        from .envs import core
+        from plasticrl.envs import core
 
         self.task = task
         self._core = core  # the jitted kernels, imported here so that registering needs no numba
@@ -225,8 +225,8 @@ def make_env(
     Unknown keys fail in Hydra or in :func:`~plasticrl.envs.build_task`, as on the command line.
     """
     _require_gymnasium()  # before the (slow) compose
-    from .config import compose
-    from .envs import build_task
+    from plasticrl.config import compose
+    from plasticrl.envs import build_task
 
     items = dict(overrides or {})
     if max_steps is not None:

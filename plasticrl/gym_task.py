@@ -37,12 +37,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .agent import check_spaces, kernel_for, new_state, obs_scaling
-from .branches import distinct_branches
-from .errors import ConfigError, as_number, require
-from .policy import synapse_order
-from .rng import mix64, stream_seed
-from .rule import RuleSettings
+from plasticrl.agent import check_spaces, kernel_for, new_state, obs_scaling
+from plasticrl.branches import distinct_branches
+from plasticrl.errors import ConfigError, as_number, require
+from plasticrl.policy import synapse_order
+from plasticrl.rng import mix64, stream_seed
+from plasticrl.rule import RuleSettings
 
 __all__ = ["GymSimulator", "GymTask", "build_gym_task", "env_seed", "is_gym_task"]
 
@@ -117,7 +117,7 @@ def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
         import gymnasium
     except ImportError:
         raise ConfigError("task.id", "task=gym needs gymnasium: pip install 'plasticrl[gym]'") from None
-    from . import gym_envs
+    from plasticrl import gym_envs
 
     gym_envs.register_envs()  # our own tasks, plasticrl/<Task>-v0, are ids too
     env_id = cfg.get("id")
@@ -227,7 +227,7 @@ class GymSimulator:
         return state
 
     def _weights(self, weights) -> np.ndarray:
-        from .simulate import Simulator
+        from plasticrl.simulate import Simulator
 
         return Simulator._weights(self, weights)  # the same check: the genome's length on this task, finite
 
@@ -237,7 +237,7 @@ class GymSimulator:
         env, every job stepping together; returns :class:`plasticrl.simulate.Jobs` as the fused kernel's."""
         import time
 
-        from .simulate import Jobs
+        from plasticrl.simulate import Jobs
 
         t_start = time.perf_counter()
         task, rule = self.task, self.rule
@@ -321,7 +321,7 @@ class GymSimulator:
     def run(self, weights: np.ndarray, n_trials: int, n_episodes: int, seed: int, first_trial: int = 0, first_rule: int = 0,
             memo: bool | None = None):
         """:meth:`plasticrl.simulate.Simulator.run` on the gym task (``memo`` is not read: no memoisation)."""
-        from .simulate import Rollout
+        from plasticrl.simulate import Rollout
 
         W = self._weights(weights)
         require(int(n_trials) >= 1, "evaluation.trials", f"must be an integer >= 1, got {n_trials}")

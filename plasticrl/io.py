@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .errors import ConfigError, WriteError
-from .rule import FORM_RULE_NAMES, rule_input_names
+from plasticrl.errors import ConfigError, WriteError
+from plasticrl.rule import FORM_RULE_NAMES, rule_input_names
 
 
 def _umask() -> int:

@@ -45,13 +45,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .errors import ConfigError
-from .envs.core import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, env_observe, env_reset, env_step
-from .envs.family import FamilyHandle
-from .policy import ARGMAX_NET, best_first, nth_best, output_activation, policy_forward, tie_pick
-from .rng import stream_seed
-from .rule import RESET_EPISODE, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, presynaptic, rule_update
-from .simd import REGISTER, fetch_add, vany, vload, vsplat, vstore, vwhere, vzero, width_of
+from plasticrl.errors import ConfigError
+from plasticrl.envs.core import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, env_observe, env_reset, env_step
+from plasticrl.envs.family import FamilyHandle
+from plasticrl.policy import ARGMAX_NET, best_first, nth_best, output_activation, policy_forward, tie_pick
+from plasticrl.rng import stream_seed
+from plasticrl.rule import RESET_EPISODE, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, presynaptic, rule_update
+from plasticrl.simd import REGISTER, fetch_add, vany, vload, vsplat, vstore, vwhere, vzero, width_of
 
 __all__ = ["LANES", "LANE_CHOICES", "lanes_kernel"]
 

@@ -19,7 +19,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import ConfigError
+from plasticrl.errors import ConfigError
 
 LOCK = "plasticrl.lock"
 

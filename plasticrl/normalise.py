@@ -25,8 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
-from .paper import TABLE1, TABLE2, TASKS
+from plasticrl.errors import ConfigError
+from plasticrl.paper import TABLE1, TABLE2, TASKS
 
 #: The tasks with a normalisation: those of Table 2, in the paper's order.
 NORMALISED_TASKS: tuple[str, ...] = TASKS

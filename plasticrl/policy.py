@@ -20,8 +20,8 @@ rule form.
 import numpy as np
 from numba import njit
 
-from .rng import randint
-from .simd.generic import ld, per_step, splat, st, tanh, where
+from plasticrl.rng import randint
+from plasticrl.simd.generic import ld, per_step, splat, st, tanh, where
 
 ARGMAX_NET, ARGMAX_ACTIVATION = 0, 1
 ARGMAX_NAMES = {"net": ARGMAX_NET, "activation": ARGMAX_ACTIVATION}

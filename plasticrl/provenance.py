@@ -30,7 +30,7 @@ from contextlib import contextmanager, suppress
 from functools import lru_cache
 from pathlib import Path
 
-from .errors import ConfigError
+from plasticrl.errors import ConfigError
 
 PROVENANCE_LOG = "provenance.jsonl"
 #: the libraries listed by :func:`software_versions` (the first three compute a run's numbers)
@@ -128,7 +128,7 @@ def numpy_simd() -> str:
 @lru_cache(maxsize=1)
 def machine() -> dict[str, str]:
     """What this process computes with: package, commit, libraries, CPU, C library and its fingerprint."""
-    from . import __version__
+    from plasticrl import __version__
 
     libc, libc_version = platform.libc_ver()
     info = {"version": __version__, "commit": git_commit(dirty=True) or "none"}
@@ -142,7 +142,7 @@ def machine() -> dict[str, str]:
 
 def _write_log(path: Path, lines: list[dict]) -> None:
     """Rewrite ``path`` with ``lines`` atomically, so a killed run never leaves half a line."""
-    from .io import atomic_write
+    from plasticrl.io import atomic_write
 
     text = "".join(json.dumps(entry, sort_keys=True) + "\n" for entry in lines)
     atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
@@ -169,7 +169,7 @@ def invocation(out: Path, **extra):
     try:
         yield line
     except ConfigError:
-        from .io import atomic_write
+        from plasticrl.io import atomic_write
 
         with suppress(OSError):
             if before is None:

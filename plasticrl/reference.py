@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 
-from .envs import Task, acrobot as _ac, cart_pole as _cp, mountain_car as _mc
-from .rng import randint as _randint_kernel, stream_seed
-from .simulate import RuleSettings
+from plasticrl.envs import Task, acrobot as _ac, cart_pole as _cp, mountain_car as _mc
+from plasticrl.rng import randint as _randint_kernel, stream_seed
+from plasticrl.simulate import RuleSettings
 
 
 def _named(module, row):

@@ -55,9 +55,9 @@ from dataclasses import dataclass
 from numba import types
 from numba.extending import overload
 
-from .errors import require
-from .policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, first_argmax, output_activation, policy_forward
-from .simd.generic import fabs, ld, per_step, splat, st, where
+from plasticrl.errors import require
+from plasticrl.policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, first_argmax, output_activation, policy_forward
+from plasticrl.simd.generic import fabs, ld, per_step, splat, st, where
 
 RESET_SYNAPSE, RESET_STEP, RESET_EPISODE, RESET_TRIAL = 0, 1, 2, 3
 RESET_NAMES = {"synapse": RESET_SYNAPSE, "step": RESET_STEP, "episode": RESET_EPISODE, "trial": RESET_TRIAL}

@@ -24,14 +24,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .branches import distinct_branches, memo_plan
-from .envs import Task
-from .envs.core import MAX_STATE, env_observe, env_reset, env_step
-from .errors import require
-from .simd.generic import LIBM, PORTABLE
-from .policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
-from .rng import stream_seed
-from .rule import (
+from plasticrl.branches import distinct_branches, memo_plan
+from plasticrl.envs import Task
+from plasticrl.envs.core import MAX_STATE, env_observe, env_reset, env_step
+from plasticrl.errors import require
+from plasticrl.simd.generic import LIBM, PORTABLE
+from plasticrl.policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
+from plasticrl.rng import stream_seed
+from plasticrl.rule import (
     ABCD_TANH_WARNING,
     PRE_NAMES,
     RESET_EPISODE,
@@ -327,7 +327,7 @@ class Simulator:
         """The kernel for a wave of ``n_jobs``: ``lanes`` runs a wave with fewer jobs than lanes on the scalar
         kernel (byte-identical, and faster than lanes left masked); ``lanes_fast`` always runs on lanes. Under
         ``math=portable`` the lanes take the portable forms on the whole vector (lanes_fast's numbers)."""
-        from .lanes import LANES, lanes_kernel
+        from plasticrl.lanes import LANES, lanes_kernel
 
         if self.kernel == "scalar" or (self.kernel == "lanes" and n_jobs < LANES):
             return population_kernel(self.spec, self.math)

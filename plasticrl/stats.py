@@ -19,8 +19,8 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from . import paper
-from .errors import ConfigError
+from plasticrl import paper
+from plasticrl.errors import ConfigError
 
 #: Columns that hold labels; stored as pandas categoricals.
 LABEL_COLUMNS: tuple[str, ...] = ("agent", "task", "domain", "level", "run")

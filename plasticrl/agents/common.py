@@ -10,15 +10,15 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import config_int
-from ..envs import Task
-from ..errors import ConfigError, as_number
-from ..io import online_frame, read_table, write_parquet, write_text
-from ..paper import TABLE2
-from ..progress import Progress
-from ..rule import RuleSettings
-from ..simulate import DEFAULT_KERNEL, DEFAULT_MATH, Simulator
-from ..stats import per_trial_means
+from plasticrl.config import config_int
+from plasticrl.envs import Task
+from plasticrl.errors import ConfigError, as_number
+from plasticrl.io import online_frame, read_table, write_parquet, write_text
+from plasticrl.paper import TABLE2
+from plasticrl.progress import Progress
+from plasticrl.rule import RuleSettings
+from plasticrl.simulate import DEFAULT_KERNEL, DEFAULT_MATH, Simulator
+from plasticrl.stats import per_trial_means
 
 
 @dataclass
@@ -154,7 +154,7 @@ def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None
     ``evaluation.memo``, the trial kernel per ``evaluation.kernel``; on a gymnasium task (``task=gym``) the
     :class:`~plasticrl.gym_task.GymSimulator` (neither key is read there)."""
     if getattr(task, "family", None) == "gym":
-        from ..gym_task import GymSimulator
+        from plasticrl.gym_task import GymSimulator
 
         return GymSimulator(task, rule or rule_settings(cfg))
     memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
@@ -169,7 +169,7 @@ def task_fingerprint(task) -> str:
     is refused even where the config is the same: a job whose code built the task otherwise (session 13's
     per-task profile ran cart pole with 2 actions under a config that says 3, and its resumed checkpoints and
     finished cells were taken as this run's)."""
-    from ..envs.family import FamilyHandle
+    from plasticrl.envs.family import FamilyHandle
 
     if hasattr(task, "params"):  # our task families: exactly what the trial kernels read
         p = task.params

@@ -51,16 +51,16 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import config_int
-from ..envs import Task
-from ..errors import ClusterLost, ConfigError, require
-from ..io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
-from ..optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
-from ..progress import Progress
-from ..rng import stream_seed
-from ..branches import expected_returns
-from ..simulate import DEFAULT_MATH, Simulator
-from .common import (Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, task_fingerprint,
+from plasticrl.config import config_int
+from plasticrl.envs import Task
+from plasticrl.errors import ClusterLost, ConfigError, require
+from plasticrl.io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
+from plasticrl.optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
+from plasticrl.progress import Progress
+from plasticrl.rng import stream_seed
+from plasticrl.branches import expected_returns
+from plasticrl.simulate import DEFAULT_MATH, Simulator
+from plasticrl.agents.common import (Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, task_fingerprint,
                      test_spec)
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}

@@ -41,16 +41,16 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import config_int
-from ..envs import Task
-from ..errors import ConfigError, require
-from ..io import save_checkpoint, save_rule, with_run, write_parquet, write_text
-from ..normalise import bounds, normalise
-from ..progress import Progress
-from ..simulate import Simulator
-from . import evolve
-from .common import Job, Result, rule_settings
-from .transfer import MATRIX_COLUMNS, capped_task, matrix, matrix_lines, optional_int, run_meta, task_config, task_names, task_setups, test_on_tasks
+from plasticrl.config import config_int
+from plasticrl.envs import Task
+from plasticrl.errors import ConfigError, require
+from plasticrl.io import save_checkpoint, save_rule, with_run, write_parquet, write_text
+from plasticrl.normalise import bounds, normalise
+from plasticrl.progress import Progress
+from plasticrl.simulate import Simulator
+from plasticrl.agents import evolve
+from plasticrl.agents.common import Job, Result, rule_settings
+from plasticrl.agents.transfer import MATRIX_COLUMNS, capped_task, matrix, matrix_lines, optional_int, run_meta, task_config, task_names, task_setups, test_on_tasks
 
 AGENT_LABELS = ("general_gen0", "general_final")
 FITNESS_KEYS = ("trials", "episodes", "last")
@@ -228,7 +228,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         test_s = time.perf_counter() - t1
         info = run_meta(cfg, train_s=train_s, test_s=test_s, wall_s=train_s + test_s)
         write_text(out / "run.json", json.dumps(info, indent=2, default=str) + "\n")
-        from ..report.general import write_general_report  # matplotlib only when a report is written
+        from plasticrl.report.general import write_general_report  # matplotlib only when a report is written
 
         report = write_general_report(out, df, info, compare=compare, evolution=evo)
         lines += [f"{label}: " + line for line in matrix_lines(df)]

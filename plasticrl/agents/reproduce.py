@@ -32,17 +32,17 @@ from pathlib import Path
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import config_int, reading_overlay
-from ..envs import Task, build_task, with_schedule
-from ..errors import ConfigError, require
-from ..io import load_rule, log_part, read_table, with_run, write_parquet, write_text
-from ..paper import PAPER_COLUMN_FOR_AGENT, TABLE4
-from ..sarsa import SarsaSettings
-from . import evolve
-from .common import (Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, shaping_body, summary_line,
+from plasticrl.config import config_int, reading_overlay
+from plasticrl.envs import Task, build_task, with_schedule
+from plasticrl.errors import ConfigError, require
+from plasticrl.io import load_rule, log_part, read_table, with_run, write_parquet, write_text
+from plasticrl.paper import PAPER_COLUMN_FOR_AGENT, TABLE4
+from plasticrl.sarsa import SarsaSettings
+from plasticrl.agents import evolve
+from plasticrl.agents.common import (Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, shaping_body, summary_line,
                      task_fingerprint, test_spec)
-from .rule import paper_weights
-from .sarsa import sarsa_online
+from plasticrl.agents.rule import paper_weights
+from plasticrl.agents.sarsa import sarsa_online
 
 PARTS = ("evolve", "profile", "paper", "sarsa_full", "sarsa_partial", "sarsa_full_replacing", "generalisation", "table1")
 
@@ -225,7 +225,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                 lines.append(f"generalisation: {d / 'generalisation.parquet'}")
             elif part == "table1":
                 if not done:
-                    from ..sarsa import table1
+                    from plasticrl.sarsa import table1
 
                     budget = OmegaConf.to_container(cfg.agent.table1, resolve=True)
                     grid = int(budget.pop("grid"))

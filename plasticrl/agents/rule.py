@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 from omegaconf import DictConfig
 
-from ..envs import Task
-from ..errors import ConfigError, require
-from ..io import load_rule, write_parquet
-from ..paper import TABLE4
-from ..rule import RuleSettings
-from .common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from plasticrl.envs import Task
+from plasticrl.errors import ConfigError, require
+from plasticrl.io import load_rule, write_parquet
+from plasticrl.paper import TABLE4
+from plasticrl.rule import RuleSettings
+from plasticrl.agents.common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
 
 
 def paper_weights(task_name: str, rule: RuleSettings) -> np.ndarray:
@@ -31,7 +31,7 @@ def rule_weights(cfg: DictConfig, task: Task, rule: RuleSettings) -> tuple[np.nd
     if src == "paper":
         w, label = paper_weights(task.name, rule), "rule_paper"
     else:
-        from ..zoo import resolve
+        from plasticrl.zoo import resolve
 
         w, label = load_rule(str(resolve(src)), rule.form, rule.window, n_synapses=task.n_synapses), "rule_file"
     return w, str(cfg.agent.label or label)

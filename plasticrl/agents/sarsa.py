@@ -5,11 +5,11 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import config_int
-from ..envs import Task
-from ..io import write_parquet
-from ..sarsa import SarsaSettings, run_sarsa
-from .common import Job, Result, TestSpec, run_in_chunks, summary_line, test_spec
+from plasticrl.config import config_int
+from plasticrl.envs import Task
+from plasticrl.io import write_parquet
+from plasticrl.sarsa import SarsaSettings, run_sarsa
+from plasticrl.agents.common import Job, Result, TestSpec, run_in_chunks, summary_line, test_spec
 
 SARSA_LABEL = {"full": "sarsa_full", "partial": "sarsa_partial"}
 

@@ -35,16 +35,16 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from ..config import compose, config_int
-from ..envs import Task, build_task
-from ..errors import require
-from ..io import load_rule, write_parquet, write_text
-from ..normalise import NORMALISED_TASKS, bounds
-from ..rule import RuleSettings
-from ..simulate import Simulator
-from ..stats import per_trial_means
-from .common import Job, Result, TestSpec, rule_settings, run_id, run_test_phase
-from .rule import paper_weights
+from plasticrl.config import compose, config_int
+from plasticrl.envs import Task, build_task
+from plasticrl.errors import require
+from plasticrl.io import load_rule, write_parquet, write_text
+from plasticrl.normalise import NORMALISED_TASKS, bounds
+from plasticrl.rule import RuleSettings
+from plasticrl.simulate import Simulator
+from plasticrl.stats import per_trial_means
+from plasticrl.agents.common import Job, Result, TestSpec, rule_settings, run_id, run_test_phase
+from plasticrl.agents.rule import paper_weights
 
 MISSING = ("error", "table4")
 #: Columns of transfer.parquet (and of general.parquet, which adds ``trained`` and ``holdout``).
@@ -209,7 +209,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         wall = time.perf_counter() - t0
         meta = run_meta(cfg, wall_s=wall)
         write_text(out / "run.json", json.dumps(meta, indent=2, default=str) + "\n")
-        from ..report.general import write_transfer_report  # matplotlib only when a report is written
+        from plasticrl.report.general import write_transfer_report  # matplotlib only when a report is written
 
         report = write_transfer_report(out, df, meta)
         lines = matrix_lines(df) + [f"testing wall time {wall:.1f} s",

@@ -12,9 +12,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ConfigError, as_number, require
-from . import core
-from .family import FamilyHandle, load_family, obs_names
+from plasticrl.errors import ConfigError, as_number, require
+from plasticrl.envs import core
+from plasticrl.envs.family import FamilyHandle, load_family, obs_names
 
 OBSERVABILITIES = ("partial", "full")
 

@@ -26,7 +26,7 @@ themselves (gymnasium observes cos/sin pairs). Goal: ``-cos(theta1) - cos(theta1
 import numpy as np
 from numba import njit
 
-from ..simd.generic import anyof, cos, fabs, floor, ld, niter, not_, per_step, sincos, st, where
+from plasticrl.simd.generic import anyof, cos, fabs, floor, ld, niter, not_, per_step, sincos, st, where
 
 STATE_NAMES = ("theta1", "theta2", "dtheta1", "dtheta2")
 PARAM_NAMES = (

@@ -17,7 +17,7 @@ success is the trial loop's cap of 100,000 steps.
 
 from numba import njit
 
-from ..simd.generic import anyof, floor, ld, niter, per_step, sincos, st, where
+from plasticrl.simd.generic import anyof, floor, ld, niter, per_step, sincos, st, where
 
 STATE_NAMES = ("x", "x_dot", "theta", "theta_dot")
 PARAM_NAMES = (

@@ -13,10 +13,10 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
-from ..simd import vsplat, vstore, vwhere, vzero
-from ..simd.generic import ld, per_step, st
-from . import acrobot, cart_pole, mountain_car
-from .family import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, FamilyHandle, FamilyType
+from plasticrl.simd import vsplat, vstore, vwhere, vzero
+from plasticrl.simd.generic import ld, per_step, st
+from plasticrl.envs import acrobot, cart_pole, mountain_car
+from plasticrl.envs.family import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_CAR, FamilyHandle, FamilyType
 
 __all__ = ["ACROBOT", "CART_POLE", "MAX_STATE", "MOUNTAIN_CAR", "TaskParams", "env_observe", "env_reset", "env_step",
            "observe"]
@@ -162,7 +162,7 @@ def check_compiles(family, name: str, levels: np.ndarray, obs_idx, center, half)
     vector, with the types the kernels need (``(float, bool)``; ``(LaneVec, LaneMask)``); else a one-line
     :class:`~plasticrl.errors.ConfigError` of ``task.family`` (numba's first informative line). Cached on disk
     per module digest, like the kernels."""
-    from ..errors import ConfigError
+    from plasticrl.errors import ConfigError
 
     L, d = 4, obs_idx.shape[0]
     try:

@@ -41,8 +41,8 @@ from numba import types
 from numba.core.imputils import lower_constant
 from numba.extending import NativeValue, models, register_model, typeof_impl, unbox
 
-from ..errors import ConfigError
-from . import acrobot, cart_pole, mountain_car
+from plasticrl.errors import ConfigError
+from plasticrl.envs import acrobot, cart_pole, mountain_car
 
 MOUNTAIN_CAR, ACROBOT, CART_POLE = 0, 1, 2
 MAX_STATE = 4  # the longest state row a family may declare

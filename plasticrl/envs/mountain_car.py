@@ -16,7 +16,7 @@ non-stationary task), reaching the goal with ``|v| > velocity_threshold`` pays `
 
 from numba import njit
 
-from ..simd.generic import cos, fabs, ld, not_, per_step, st, where
+from plasticrl.simd.generic import cos, fabs, ld, not_, per_step, st, where
 
 STATE_NAMES = ("position", "velocity")
 PARAM_NAMES = (

@@ -13,11 +13,11 @@ checkpoints; hyper-parameters are validated at construction (bad values raise
 :class:`plasticrl.errors.ConfigError` naming the key, e.g. ``optimizer.population``).
 """
 
-from .cmaes import VARIANTS, CMAParams, MinimiseResult, OnePlusOneCMA, minimise, rank_one_update, spawn_generators
-from .cosyne import CoSyNe, CoSyNeParams, cauchy_mutation, one_point_crossover, permute_subpopulations
-from .memetic import CMACoSyNe, LocalSearchResult, cma_local_search
-from .openai_es import OpenAIES, centred_ranks
-from .pycma_es import CMAES
+from plasticrl.optim.cmaes import VARIANTS, CMAParams, MinimiseResult, OnePlusOneCMA, minimise, rank_one_update, spawn_generators
+from plasticrl.optim.cosyne import CoSyNe, CoSyNeParams, cauchy_mutation, one_point_crossover, permute_subpopulations
+from plasticrl.optim.memetic import CMACoSyNe, LocalSearchResult, cma_local_search
+from plasticrl.optim.openai_es import OpenAIES, centred_ranks
+from plasticrl.optim.pycma_es import CMAES
 
 __all__ = [
     "VARIANTS",

@@ -75,7 +75,7 @@ import numpy as np
 
 from plasticrl.errors import require
 
-from .settings import CoSyNeSettings, defaults
+from plasticrl.optim.settings import CoSyNeSettings, defaults
 
 SCHEMES = ("jmlr", "cosyne11")
 

@@ -39,9 +39,9 @@ import numpy as np
 
 from plasticrl.errors import require
 
-from .cmaes import VARIANTS, CMAParams, OnePlusOneCMA, RngLike
-from .cosyne import CoSyNe
-from .settings import CMACoSyNeSettings, defaults
+from plasticrl.optim.cmaes import VARIANTS, CMAParams, OnePlusOneCMA, RngLike
+from plasticrl.optim.cosyne import CoSyNe
+from plasticrl.optim.settings import CMACoSyNeSettings, defaults
 
 __all__ = ["LocalSearchResult", "cma_local_search", "CMACoSyNe"]
 

@@ -46,7 +46,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.stats import rankdata
 
-from .settings import (OpenAIESSettings, X0_CHOICES, check_choice, check_int, check_number, check_range,
+from plasticrl.optim.settings import (OpenAIESSettings, X0_CHOICES, check_choice, check_int, check_number, check_range,
                        initial_point, merged)
 
 __all__ = ["OpenAIES", "centred_ranks", "UPDATES"]

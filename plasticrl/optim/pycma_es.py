@@ -50,7 +50,7 @@ import numpy as np
 
 from plasticrl.errors import ConfigError, require
 
-from .settings import CMAESSettings, X0_CHOICES, check_choice, check_int, check_number, check_range, initial_point, merged
+from plasticrl.optim.settings import CMAESSettings, X0_CHOICES, check_choice, check_int, check_number, check_range, initial_point, merged
 
 __all__ = ["CMAES", "import_cma", "OWNED_OPTIONS"]
 

@@ -6,10 +6,10 @@
 * :mod:`.report`  — :func:`write_report` and :func:`redraw` (report from parquet files on disk).
 """
 
-from .figures import figure1, figure2a, figure2b
-from .report import redraw, write_report
-from ..stats import per_trial_means
-from .tables import table1_view, table2, to_markdown
+from plasticrl.report.figures import figure1, figure2a, figure2b
+from plasticrl.report.report import redraw, write_report
+from plasticrl.stats import per_trial_means
+from plasticrl.report.tables import table1_view, table2, to_markdown
 
 __all__ = [
     "figure1",

@@ -20,20 +20,20 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import ConfigError
+from plasticrl.errors import ConfigError
 
 COMMANDS = ("redraw", "docs", "study", "general", "families", "protocol")
 
 
 def _redraw(args, argv) -> int:
-    from .callback import redraw_dir
+    from plasticrl.report.callback import redraw_dir
 
     print(redraw_dir(args.root, args.out, meta={"command": "python -m plasticrl.report " + " ".join(argv)}))
     return 0
 
 
 def _docs(args, argv) -> int:
-    from .docs import redraw
+    from plasticrl.report.docs import redraw
 
     changed = redraw(Path(args.root), args.check)
     for c in changed:
@@ -44,7 +44,7 @@ def _docs(args, argv) -> int:
 
 
 def _study(args, argv) -> int:
-    from .study import cell_command, write_study
+    from plasticrl.report.study import cell_command, write_study
 
     if args.commands:
         for root in args.roots:
@@ -58,7 +58,7 @@ def _study(args, argv) -> int:
 
 
 def _general(args, argv) -> int:
-    from .general import write_study_report
+    from plasticrl.report.general import write_study_report
 
     print(write_study_report(args.dirs, args.out, figures=not args.no_figures))
     return 0
@@ -67,7 +67,7 @@ def _general(args, argv) -> int:
 def _families(args, argv) -> int:
     import pandas as pd
 
-    from .families import families_table, figure, write_families
+    from plasticrl.report.families import families_table, figure, write_families
 
     root = Path(args.root)
     if (root / "cells.csv").exists() and not any(root.glob("*/*/*/s*")):
@@ -83,7 +83,7 @@ def _families(args, argv) -> int:
 
 
 def _protocol(args, argv) -> int:
-    from .protocol import write_protocol
+    from plasticrl.report.protocol import write_protocol
 
     print(f"wrote {write_protocol(Path(args.root), Path(args.out) if args.out else None)}")
     return 0

@@ -13,7 +13,7 @@ def schedules(root: Path):
     Read from the ``.hydra/config.yaml`` that the NS job left under ``root``, so a redraw needs no
     simulation and no config composition. ``(None, None)`` when there is no NS job.
     """
-    from ..envs import build_task, with_schedule
+    from plasticrl.envs import build_task, with_schedule
 
     for path in sorted(Path(root).rglob(".hydra/config.yaml")):
         cfg = OmegaConf.load(path)
@@ -30,7 +30,7 @@ def schedules(root: Path):
 
 def redraw_dir(root: Path, out: Path | None = None, meta: dict | None = None) -> Path:
     """Rebuild report.md, the tables and the figures from the parquet files under ``root``."""
-    from . import redraw
+    from plasticrl.report import redraw
 
     p_ns, p_gen = schedules(root)
     return redraw(Path(root), Path(out or root), p_schedule=p_ns, gen_schedule=p_gen, meta=meta)

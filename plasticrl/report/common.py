@@ -16,7 +16,7 @@ import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from ..io import atomic_write, write_text
+from plasticrl.io import atomic_write, write_text
 
 __all__ = ["duration", "flatten", "gap", "header", "write_csv", "write_markdown"]
 

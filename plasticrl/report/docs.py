@@ -19,13 +19,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from .. import paper
-from ..errors import ConfigError
-from ..io import write_text
-from . import families, study
-from .common import duration
-from .study import choice_markdown, readings_markdown, readings_table
-from .tables import format_number, format_spread, to_markdown
+from plasticrl import paper
+from plasticrl.errors import ConfigError
+from plasticrl.io import write_text
+from plasticrl.report import families, study
+from plasticrl.report.common import duration
+from plasticrl.report.study import choice_markdown, readings_markdown, readings_table
+from plasticrl.report.tables import format_number, format_spread, to_markdown
 
 BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w/.-]+) -->\n)(?P<body>.*?)(<!-- /generated -->)", re.S)
 
@@ -41,7 +41,7 @@ def criterion_cells(cells: pd.DataFrame) -> pd.DataFrame:
     """The paper-scale cells the criterion compares: the tasks every candidate reading (not a departure) was
     measured on (mountain car and acrobot; cart pole and NS ran only the default and its profile), and of seeds
     0-2 (:data:`CHOICE_SEEDS`) those every candidate has on each of them, so each is judged on the same draws."""
-    from .study import DEPARTURES
+    from plasticrl.report.study import DEPARTURES
 
     paper_scale = cells[cells["scale"] == "paper"]
     cand = paper_scale[~paper_scale["reading"].isin(list(DEPARTURES))]
@@ -59,7 +59,7 @@ def study_choice(cells: pd.DataFrame) -> tuple[str, dict[str, str]]:
     its closest reading: on the criterion's tasks from the criterion's cells, elsewhere (reduced budgets, tasks
     outside the criterion) from all of that column's cells. Keyed by column name (``paper.task_label`` at the
     paper's scale, with the budget appended otherwise)."""
-    from .study import choose
+    from plasticrl.report.study import choose
 
     crit = criterion_cells(cells)
     default, _, profile = choose(crit, min_seeds=crit["seed"].nunique())

@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..io import read_table
-from ..stats import per_trial_means
-from .common import write_csv
-from .tables import format_number, to_markdown
+from plasticrl.io import read_table
+from plasticrl.stats import per_trial_means
+from plasticrl.report.common import write_csv
+from plasticrl.report.tables import format_number, to_markdown
 
 RULES = ("eq3", "abcd", "abcd_mod", "abcd_synapse")
 OPTIMIZERS = ("cosyne", "cmaes", "openai_es")
@@ -139,7 +139,7 @@ def rule_tests(cells: pd.DataFrame) -> str:
     """Per task: Eq. 3 against each linear rule, one observation per run (a run's test median), Mann–Whitney U
     two-sided, over every optimiser's runs pooled and per optimiser. ``U_eq3`` near ``n_eq3 * n_other`` means Eq. 3
     is higher."""
-    from ..stats import mann_whitney
+    from plasticrl.stats import mann_whitney
 
     rows = []
     for task in [t for t in TASKS if t in set(cells["task"])]:
@@ -204,7 +204,7 @@ def figure(cells: pd.DataFrame, curves: pd.DataFrame, path: Path) -> Path:
     """Per task, two panels: test return (median over seeds of each cell's test median) at generation 0's
     evaluations and at the end, per rule (colour) and optimiser (line style); and the training curves (median
     over seeds of the best fitness found so far in the cell against the evaluations it spent)."""
-    from .figures import new_figure, save_figure
+    from plasticrl.report.figures import new_figure, save_figure
 
     tasks = [t for t in TASKS if t in set(cells["task"])]
     fig = new_figure((11, 4.2 * max(1, len(tasks))))

@@ -22,9 +22,9 @@ from matplotlib.figure import Figure
 
 from plasticrl.errors import ConfigError
 
-from .. import paper
-from ..stats import ONLINE_COLUMNS
-from .tables import generation_labels, ordered, require_columns
+from plasticrl import paper
+from plasticrl.stats import ONLINE_COLUMNS
+from plasticrl.report.tables import generation_labels, ordered, require_columns
 
 DPI = 100
 FIGURE1_WIDTH_IN = 10.0
@@ -62,7 +62,7 @@ def new_figure(size_in) -> Figure:
 
 def save_figure(fig: Figure, path) -> Path:
     """``fig`` as a PNG at ``path``, atomically (:func:`plasticrl.io.atomic_write`)."""
-    from ..io import atomic_write
+    from plasticrl.io import atomic_write
 
     return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 

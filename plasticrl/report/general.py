@@ -24,11 +24,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import paper
-from ..normalise import NORMALISED_TASKS
-from .common import header, write_csv, write_markdown
-from .figures import new_figure, save_figure
-from .tables import format_number, ordered, to_markdown
+from plasticrl import paper
+from plasticrl.normalise import NORMALISED_TASKS
+from plasticrl.report.common import header, write_csv, write_markdown
+from plasticrl.report.figures import new_figure, save_figure
+from plasticrl.report.tables import format_number, ordered, to_markdown
 
 #: "Within 10% (normalised)": the general rule's normalised value at most this far below the task-specific one.
 WITHIN = 0.10

@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import paper
-from ..errors import ConfigError
-from ..io import read_table
-from ..stats import mann_whitney, spread
-from .common import write_csv, write_markdown
-from .report import horizon_values
+from plasticrl import paper
+from plasticrl.errors import ConfigError
+from plasticrl.io import read_table
+from plasticrl.stats import mann_whitney, spread
+from plasticrl.report.common import write_csv, write_markdown
+from plasticrl.report.report import horizon_values
 
 #: ``cells.csv``'s columns: the cell's factors, what training, validation and the test measured, and the cost.
 CELL_COLUMNS = ("task", "scheme", "select", "tag", "seed", "train_fitness", "validation_mean", "fitness_window",

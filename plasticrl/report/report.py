@@ -31,14 +31,14 @@ import pandas as pd
 
 from plasticrl.errors import ConfigError
 
-from .. import paper
-from . import figures
-from ..io import PARTS_LOG, read_parts_log, write_parquet
-from ..stats import RUN_COLUMNS, run_values
-from ..provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
-from .common import duration, gap as relative_gap, header, write_csv, write_markdown
-from ..stats import per_trial_means
-from .tables import (
+from plasticrl import paper
+from plasticrl.report import figures
+from plasticrl.io import PARTS_LOG, read_parts_log, write_parquet
+from plasticrl.stats import RUN_COLUMNS, run_values
+from plasticrl.provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
+from plasticrl.report.common import duration, gap as relative_gap, header, write_csv, write_markdown
+from plasticrl.stats import per_trial_means
+from plasticrl.report.tables import (
     categorise,
     generation_labels,
     format_number,

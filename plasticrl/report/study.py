@@ -25,10 +25,10 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from .. import paper
-from ..stats import run_values, spread
-from .common import gap, write_csv, write_markdown
-from .tables import format_number, format_spread, to_markdown
+from plasticrl import paper
+from plasticrl.stats import run_values, spread
+from plasticrl.report.common import gap, write_csv, write_markdown
+from plasticrl.report.tables import format_number, format_spread, to_markdown
 
 #: Columns of :func:`summarise_run`'s rows, in order.
 CELL_COLUMNS = ("task", "reading", "scale", "seed", "run", "evolution_trials", "generations", "train_fitness", "test_gen0",
@@ -83,7 +83,7 @@ def scale_label(row: dict, max_steps: int | None, default_max_steps: int | None)
 @functools.lru_cache(maxsize=None)
 def _default_max_steps(task: str) -> int | None:
     """The task's own episode cap (its composed config: a task file may inherit it)."""
-    from ..config import compose
+    from plasticrl.config import compose
 
     try:
         return int(compose([f"task={task}"]).task.max_steps)

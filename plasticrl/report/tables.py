@@ -33,11 +33,11 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError
+from plasticrl.errors import ConfigError
 
-from .. import paper
-from .common import gap
-from ..stats import (
+from plasticrl import paper
+from plasticrl.report.common import gap
+from plasticrl.stats import (
     _labels,
     _trial_means,
     categorise,

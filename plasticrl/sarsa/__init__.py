@@ -8,7 +8,7 @@
 (``table1`` here is the function; the module is ``plasticrl.sarsa.table1`` in ``sys.modules``.)
 """
 
-from .agent import SarsaSettings, run_sarsa
-from .table1 import table1
+from plasticrl.sarsa.agent import SarsaSettings, run_sarsa
+from plasticrl.sarsa.table1 import table1
 
 __all__ = ["SarsaSettings", "run_sarsa", "table1"]

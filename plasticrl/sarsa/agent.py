@@ -62,12 +62,12 @@ from typing import Mapping, NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from ..envs import Task
-from ..envs.core import MAX_STATE, env_observe, env_reset, env_step
-from ..errors import ConfigError, require
-from ..policy import argmax_tiebreak
-from ..rng import next_u64, randint, stream_seed
-from .tiles import tiles_per_action_exact, RNDSEQ, tiles_per_action
+from plasticrl.envs import Task
+from plasticrl.envs.core import MAX_STATE, env_observe, env_reset, env_step
+from plasticrl.errors import ConfigError, require
+from plasticrl.policy import argmax_tiebreak
+from plasticrl.rng import next_u64, randint, stream_seed
+from plasticrl.sarsa.tiles import tiles_per_action_exact, RNDSEQ, tiles_per_action
 
 MIN_TRACE = 0.01
 TRACE_CAP = 10_000

@@ -182,7 +182,7 @@ def reference_run_trial(task, settings, n_episodes, seed, trial=0, memory=10**6,
     ``max_total_steps`` stops early (for the benchmark)."""
     import numpy as np
 
-    from ..envs.core import MAX_STATE, env_reset, env_step
+    from plasticrl.envs.core import MAX_STATE, env_reset, env_step
 
     s = dict(settings)
     agent = ReferenceSarsa(task.n_actions, s["alpha"], s["gamma"], s["lambda_"], s["epsilon"], s["tilings"],

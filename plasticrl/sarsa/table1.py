@@ -29,12 +29,12 @@ import pandas as pd
 from numba import njit
 from omegaconf import OmegaConf
 
-from ..config import compose
-from ..envs import build_task
-from ..envs.core import MOUNTAIN_CAR, env_step
-from ..envs.mountain_car import MAX_POS, MAX_SPEED, MIN_POS, N_ACT, START_V, START_X, VP_PENALTY
-from ..errors import require
-from .agent import run_sarsa
+from plasticrl.config import compose
+from plasticrl.envs import build_task
+from plasticrl.envs.core import MOUNTAIN_CAR, env_step
+from plasticrl.envs.mountain_car import MAX_POS, MAX_SPEED, MIN_POS, N_ACT, START_V, START_X, VP_PENALTY
+from plasticrl.errors import require
+from plasticrl.sarsa.agent import run_sarsa
 
 LEVELS = (("easy", 0.0), ("medium", 0.5), ("hard", 1.0))
 DOMAINS = ("mountain_car", "mountain_car_vp")

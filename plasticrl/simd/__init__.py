@@ -9,9 +9,9 @@
   a float64 (the scalar kernel) and for a ``LaneVec`` (the lane kernel, exact or fast).
 """
 
-from .generic import TANH_SATURATE
-from .math import approximation_errors, fast_cos, fast_sin, fast_tanh, libm, vcos, vexp_pos, vsincos, vtanh
-from .types import (REGISTER, LaneMask, LaneVec, fetch_add, vabs, vany, vfloor, vload, vpow2, vsplat, vstore, vwhere,
+from plasticrl.simd.generic import TANH_SATURATE
+from plasticrl.simd.math import approximation_errors, fast_cos, fast_sin, fast_tanh, libm, vcos, vexp_pos, vsincos, vtanh
+from plasticrl.simd.types import (REGISTER, LaneMask, LaneVec, fetch_add, vabs, vany, vfloor, vload, vpow2, vsplat, vstore, vwhere,
                     vzero, width_of)
 
 __all__ = ["REGISTER", "TANH_SATURATE", "LaneMask", "LaneVec", "approximation_errors", "fast_cos", "fast_sin",

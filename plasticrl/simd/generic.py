@@ -27,7 +27,7 @@ from numba import njit
 from numba.core import types as nbtypes
 from numba.extending import overload
 
-from .types import LaneMask, LaneVec, vabs, vany, vfloor, vload, vpow2, vsplat, vstore, vwhere
+from plasticrl.simd.types import LaneMask, LaneVec, vabs, vany, vfloor, vload, vpow2, vsplat, vstore, vwhere
 
 __all__ = ["LIBM", "PORTABLE", "anyof", "cos", "exp_pos", "fabs", "floor", "ld", "niter", "not_", "p_sincos", "p_tanh",
            "per_step", "pow2", "sincos", "splat", "st", "tanh", "where"]

@@ -9,8 +9,8 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from .generic import exp_pos, p_sincos, p_tanh
-from .types import vload, vstore
+from plasticrl.simd.generic import exp_pos, p_sincos, p_tanh
+from plasticrl.simd.types import vload, vstore
 
 #: the lane kernel's names for the portable forms (:mod:`plasticrl.simd.generic`)
 vexp_pos, vtanh, vsincos = exp_pos, p_tanh, p_sincos

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError
+from plasticrl.errors import ConfigError
 
 ZOO_DIR = Path(__file__).resolve().parent
 PREFIX = "zoo:"
@@ -71,7 +71,7 @@ def metadata(name_or_path: str) -> dict:
 def load_rule(name_or_path: str) -> np.ndarray:
     """A rule's weights from ``zoo:<task>/<reading>/s<seed>`` or a rule file's path, its form read from the file
     (:func:`metadata` gives the rest): ``plasticrl.load_rule("zoo:mountain_car/default/s0")``."""
-    from ..io import load_rule as load_file
+    from plasticrl.io import load_rule as load_file
 
     meta = metadata(name_or_path)
     form = int(meta.get("form", 3))
@@ -137,7 +137,7 @@ def publish(runs: Path, into: Path | None = None) -> list[Path]:
     """Every evolved run under ``runs`` (a folder with ``rule_final.json`` beside ``online.parquet``) as a rule file
     ``into/<task>/<reading>[.<select>.<scheme>]/s<seed>.json`` (default: the package's zoo). The run's own test
     gives ``test_mean`` / ``test_median``; rerunning on the same runs writes the same files."""
-    from ..io import save_rule
+    from plasticrl.io import save_rule
 
     runs, into = Path(runs).resolve(), Path(into or ZOO_DIR)
     written = []
@@ -150,7 +150,7 @@ def publish(runs: Path, into: Path | None = None) -> list[Path]:
         rows = online[online["agent"].astype(str) == "rule_final"]
         if rows.empty:
             continue
-        from .. import paper
+        from plasticrl import paper
 
         last = paper.last_episodes(str(body["task"]))
         per_trial = rows[rows["episode"] >= rows["episode"].max() + 1 - last].groupby("trial")["return"].mean()

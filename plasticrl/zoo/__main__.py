@@ -4,8 +4,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import ConfigError
-from . import ZOO_DIR, listing, publish
+from plasticrl.errors import ConfigError
+from plasticrl.zoo import ZOO_DIR, listing, publish
 
 
 def main(argv=None) -> int:

@@ -11,8 +11,8 @@ import numba
 import numpy as np
 
 import plasticrl
-from plasticrl.paper import TABLE4
-from plasticrl.simulate import RuleSettings, Simulator
+from plasticrl.analysis.paper import TABLE4
+from plasticrl.engine.simulate import RuleSettings, Simulator
 
 
 def main(name: str = "mountain_car") -> None:

@@ -21,9 +21,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import plasticrl  # noqa: E402
 from minimal import minimal_mountain_car  # noqa: E402
-from plasticrl.paper import TABLE4  # noqa: E402
-from plasticrl.rng import stream_seed  # noqa: E402
-from plasticrl.simulate import RuleSettings, Simulator  # noqa: E402
+from plasticrl.analysis.paper import TABLE4  # noqa: E402
+from plasticrl.kernels.rng import stream_seed  # noqa: E402
+from plasticrl.engine.simulate import RuleSettings, Simulator  # noqa: E402
 
 EPISODES, PAIRS = 400, 7
 

@@ -48,9 +48,9 @@ def _caller(kernel, sim, X, E: int):
 
 def run(args) -> dict:
     import plasticrl
-    from plasticrl.lanes import lanes_kernel
-    from plasticrl.rule import RuleSettings
-    from plasticrl.simulate import Simulator, population_kernel
+    from plasticrl.engine.lanes import lanes_kernel
+    from plasticrl.kernels.rule import RuleSettings
+    from plasticrl.engine.simulate import Simulator, population_kernel
 
     quick = bool(getattr(args, "quick", False))
     reps = 2 if quick else int(getattr(args, "lanes_reps", 0) or 5)

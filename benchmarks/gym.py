@@ -3,7 +3,7 @@
 Three ways to run 200 trials of the plastic policy and its rule (``task.observe=[0,2]``: position and angle),
 timed interleaved in one process:
 
-* ``task=gym``: :class:`plasticrl.gym_task.GymSimulator`, a batch of 200 trials (200 seeded U(-1, 1) Eq. 3 rules
+* ``task=gym``: :class:`plasticrl.gym.task.GymSimulator`, a batch of 200 trials (200 seeded U(-1, 1) Eq. 3 rules
   x 1 trial x ``E`` episodes, one generation of Section 3.5's fitness): every step one Python pass steps each
   live trial's env, then one numba call updates every live trial's policy and rule;
 * ``agent loop``: one ``gymnasium.make`` env per trial and a :class:`plasticrl.PlasticAgent` per trial in a plain
@@ -52,7 +52,7 @@ def _agent_loop(task, W, episodes, seed, random_actions=False):
     import gymnasium
 
     from plasticrl import PlasticAgent
-    from plasticrl.gym_task import env_seed
+    from plasticrl.gym.task import env_seed
 
     steps = 0
     rng = np.random.default_rng(seed)
@@ -76,10 +76,10 @@ def _agent_loop(task, W, episodes, seed, random_actions=False):
 
 
 def run(args) -> dict:
-    from plasticrl.agents.common import rule_settings
+    from plasticrl.jobs.common import rule_settings
     from plasticrl.config import compose
-    from plasticrl.experiment import make_any_task
-    from plasticrl.gym_task import EnvBatch, GymSimulator
+    from plasticrl.jobs.experiment import make_any_task
+    from plasticrl.gym.task import EnvBatch, GymSimulator
 
     episodes = 3 if args.quick else 10
     reps = 1 if args.quick else 3

@@ -38,7 +38,7 @@ TARGETS_8 = {"mountain_car": (2.8, 4.8), "acrobot": (1.46, 3.8), "cart_pole": (1
 
 def _workload(name: str, n_rules: int, seed: int = 0):
     import plasticrl
-    from plasticrl.simulate import Simulator
+    from plasticrl.engine.simulate import Simulator
 
     sim = Simulator(plasticrl.make_task(name))
     X = np.random.default_rng(seed).uniform(-1.0, 1.0, (n_rules, sim.rule.n_weights))
@@ -69,8 +69,8 @@ def _same(a, b) -> bool:
 
 
 def run(args) -> dict:
-    from plasticrl.lanes import lanes_kernel
-    from plasticrl.simulate import population_kernel
+    from plasticrl.engine.lanes import lanes_kernel
+    from plasticrl.engine.simulate import population_kernel
 
     quick = bool(getattr(args, "quick", False))
     reps = 2 if quick else int(getattr(args, "lanes_reps", 0) or getattr(args, "pop_reps", 5) or 5)

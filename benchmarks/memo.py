@@ -24,7 +24,7 @@ RULE = Path(__file__).with_name("rules") / "cart_pole_onehot3.json"
 
 def _steps_simulated(sim, W, T, E, seed):
     """(rollout, steps the kernel ran, wall) of one run: with memo, only the simulated trials count."""
-    from plasticrl.branches import memo_plan
+    from plasticrl.engine.branches import memo_plan
 
     t0 = time.perf_counter()
     if sim.memo:
@@ -37,9 +37,9 @@ def _steps_simulated(sim, W, T, E, seed):
 
 def run(args) -> dict:
     import plasticrl
-    from plasticrl.paper import TABLE4
-    from plasticrl.rule import RuleSettings
-    from plasticrl.simulate import Simulator
+    from plasticrl.analysis.paper import TABLE4
+    from plasticrl.kernels.rule import RuleSettings
+    from plasticrl.engine.simulate import Simulator
 
     E = 100 if args.quick else 1000
     cp_rule = json.loads(RULE.read_text())

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from plasticrl.rng import randint
+from plasticrl.kernels.rng import randint
 
 
 @njit(cache=True, error_model="numpy")

@@ -45,8 +45,8 @@ def _pair(run_a, run_b, reps: int, budget: float):
 
 def run(args) -> dict:
     import plasticrl
-    from plasticrl.agents.rule import paper_weights
-    from plasticrl.simulate import RuleSettings, Simulator
+    from plasticrl.jobs.rule import paper_weights
+    from plasticrl.engine.simulate import RuleSettings, Simulator
 
     quick = bool(getattr(args, "quick", False))
     reps = 2 if quick else int(getattr(args, "lanes_reps", 0) or 5)

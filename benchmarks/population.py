@@ -14,7 +14,7 @@ def run(args) -> dict:
     import numba
 
     import plasticrl
-    from plasticrl.simulate import Simulator
+    from plasticrl.engine.simulate import Simulator
 
     sim = Simulator(plasticrl.make_task("mountain_car"))
     X = np.random.default_rng(0).uniform(-1, 1, (200, sim.rule.n_weights))

@@ -33,7 +33,7 @@ import numpy as np
 from harness import ROOT, TASKS, others, rate, set_threads, table, timed, verdict
 from numba import njit
 
-from plasticrl.rule import push_history, sweep_eq1, sweep_eq2, sweep_eq3, sync_eq1, sync_eq2, sync_eq3, sync_push_history
+from plasticrl.kernels.rule import push_history, sweep_eq1, sweep_eq2, sweep_eq3, sync_eq1, sync_eq2, sync_eq3, sync_push_history
 
 TARGET_TRIAL = 1.0  # sync / async agent-steps/s, every task
 TARGET_SWEEP = 3.0  # sync / async sweep time, at >= 256 synapses
@@ -185,7 +185,7 @@ def _trial_call(sim, W, E):
 
 def trial_table(args) -> dict:
     import plasticrl
-    from plasticrl.simulate import RuleSettings, Simulator
+    from plasticrl.engine.simulate import RuleSettings, Simulator
 
     set_threads(1)
     budget = 0.3 if args.quick else args.numba_time
@@ -259,7 +259,7 @@ def sweep_evidence() -> dict:
         "sync_eq1": (W, Y, X, v_in, v_out, np.zeros(m * n_in), np.zeros(m * n_out), np.zeros(m * S), np.zeros(m),
                      rng.normal(size=16), True),
     }
-    import plasticrl.rule as rule
+    import plasticrl.kernels.rule as rule
 
     out = {}
     for name, a in args.items():
@@ -274,7 +274,7 @@ _KERNEL_SCRIPT = r"""
 import json, sys, numpy as np
 sys.path.insert(0, {root!r})
 import plasticrl
-from plasticrl.simulate import RuleSettings, Simulator, population_kernel
+from plasticrl.engine.simulate import RuleSettings, Simulator, population_kernel
 task = plasticrl.make_task("mountain_car")
 res = {{}}
 for key, kw in {readings!r}.items():

@@ -1,6 +1,6 @@
 """Section ``trial``: one RL trial (env + policy + Eq. 3 rule, partial observability) on ONE thread.
 
-Per task: the engine's kernel against the plain-Python ``plasticrl.reference.reference_trial`` (same
+Per task: the engine's kernel against the plain-Python ``plasticrl.oracle.reference.reference_trial`` (same
 rule, same stream; "same" says whether both produced the same episodes). On mountain car also against
 ``benchmarks/minimal.py``, a minimal numba loop of the same work (the serial chain's limit; the scalar kernel
 under the loop's own synapse order, ``policy.order=output``, and the same returns), timed in the same run:
@@ -22,9 +22,9 @@ def run(args) -> dict:
     from minimal import minimal_mountain_car
 
     import plasticrl
-    from plasticrl.reference import reference_trial
-    from plasticrl.rng import stream_seed
-    from plasticrl.simulate import RuleSettings, Simulator
+    from plasticrl.oracle.reference import reference_trial
+    from plasticrl.kernels.rng import stream_seed
+    from plasticrl.engine.simulate import RuleSettings, Simulator
 
     set_threads(1)
     budget, ref_budget = (0.3, 0.3) if args.quick else (args.numba_time, args.ref_time)

@@ -16,7 +16,7 @@ import gymnasium
 import numpy as np
 
 import plasticrl
-from plasticrl.gym_task import env_seed
+from plasticrl.gym.task import env_seed
 
 weights = plasticrl.load_rule(sys.argv[1]) if len(sys.argv) > 1 else np.array([0.3, -0.8, -0.1, 0.5, -0.2, 0.4])
 env = gymnasium.make("CartPole-v1")

@@ -9,11 +9,11 @@ The Python API (the CLI uses the same functions)::
     agent = plasticrl.PlasticAgent(run.rules["rule_final"], env.observation_space, env.action_space)  # one's own loop
 
 Importing the package also registers the gymnasium environments (``plasticrl/Acrobot-v0`` ...) when
-gymnasium is installed (:mod:`plasticrl.gym_envs`).
+gymnasium is installed (:mod:`plasticrl.gym.envs`).
 """
 
-from plasticrl import kernel_cache as _kernel_cache
-from plasticrl.kernel_cache import kernel_cache_dir
+from plasticrl.runtime import kernel_cache as _kernel_cache
+from plasticrl.runtime.kernel_cache import kernel_cache_dir
 
 __version__ = "0.1.0"
 __all__ = ["PlasticAgent", "evolve", "kernel_cache_dir", "load_rule", "make_task", "test_rule", "__version__"]
@@ -42,8 +42,8 @@ def __getattr__(name):  # the API on first use: `import plasticrl` stays light
         from plasticrl.zoo import load_rule
 
         return load_rule
-    if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.agent)
-        from plasticrl.agent import PlasticAgent
+    if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.gym.agent)
+        from plasticrl.gym.agent import PlasticAgent
 
         return PlasticAgent
     raise AttributeError(f"module 'plasticrl' has no attribute {name!r}")
@@ -51,7 +51,7 @@ def __getattr__(name):  # the API on first use: `import plasticrl` stays light
 
 def _register_gym() -> None:
     try:
-        from plasticrl.gym_envs import register_envs
+        from plasticrl.gym.envs import register_envs
     except ImportError:  # the module is optional
         return
     register_envs()

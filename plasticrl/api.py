@@ -24,12 +24,12 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from plasticrl.agents.common import Result, TestSpec, make_simulator, rule_settings, run_id, run_test_phase
+from plasticrl.jobs.common import Result, TestSpec, make_simulator, rule_settings, run_id, run_test_phase
 from plasticrl.config import compose
-from plasticrl.envs import Task, build_task
-from plasticrl.experiment import prepare, set_threads
-from plasticrl.lock import run_lock
-from plasticrl.provenance import invocation
+from plasticrl.kernels.envs import Task, build_task
+from plasticrl.jobs.experiment import prepare, set_threads
+from plasticrl.runtime.lock import run_lock
+from plasticrl.runtime.provenance import invocation
 
 __all__ = ["compose_job", "evolve", "make_task", "override_strings", "run_config", "test_rule"]
 
@@ -67,8 +67,8 @@ def run_config(cfg: DictConfig, run_dir: str | Path) -> Result:
     """Validate ``cfg`` (every key, before anything is written), then run its job in ``run_dir``.
 
     The ``plasticrl`` command calls this with Hydra's run directory. The job holds the directory's lock
-    (:mod:`plasticrl.lock`) while it runs: a second run in the same directory is refused. Each run appends
-    its line to the directory's ``provenance.jsonl`` (:func:`plasticrl.provenance.invocation`).
+    (:mod:`plasticrl.runtime.lock`) while it runs: a second run in the same directory is refused. Each run appends
+    its line to the directory's ``provenance.jsonl`` (:func:`plasticrl.runtime.provenance.invocation`).
     """
     job = prepare(cfg)
     set_threads(cfg)
@@ -85,7 +85,7 @@ def make_task(name: str, observability: str = "partial", config_dir: str | None 
     (``max_steps=500``, ``physics__n_actions=2``)."""
     cfg = compose_job([f"task={name}"], config_dir, **{f"task__{k}": v for k, v in overrides.items()})
     if name == "gym":
-        from plasticrl.gym_task import build_gym_task
+        from plasticrl.gym.task import build_gym_task
 
         return build_gym_task(cfg.task)
     return build_task(cfg.task, observability)
@@ -99,7 +99,7 @@ def evolve(task: str, optimizer: str | None = None, rule: str = "eq3", seed: int
     100 when ``None``); ``optimizer``: ``cosyne`` or ``cma_cosyne`` (``None``: the paper's choice for
     the task). With ``run_dir`` the tables, rules and checkpoint stay there (and a rerun resumes);
     without, they are written to a temporary folder that is removed afterwards. Returns a
-    :class:`~plasticrl.agents.common.Result`: ``.evolution`` and ``.online`` DataFrames, ``.rules``
+    :class:`~plasticrl.jobs.common.Result`: ``.evolution`` and ``.online`` DataFrames, ``.rules``
     (``rule_gen0``, ``rule_final`` weight vectors), ``.lines`` (the summary).
     """
     ov = [f"task={task}", "agent=evolve", f"rule={rule}", f"seed={seed}", f"evaluation.progress={_value(progress)}"]
@@ -123,11 +123,11 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
     ``weights``: the rule's weight vector, ``"paper"`` (Table 4's rule for ``task``), a published rule
     (``"zoo:mountain_car/default/s0"``) or the path of a saved rule file; ``overrides`` choose the reading (``rule="eq2"``, ``policy__output="onehot"``, ...).
     """
-    from plasticrl.agents.rule import paper_weights
-    from plasticrl.io import load_rule
+    from plasticrl.jobs.rule import paper_weights
+    from plasticrl.runtime.io import load_rule
 
     cfg = compose_job([f"task={task}"] + override_strings(**overrides))
-    from plasticrl.experiment import make_any_task
+    from plasticrl.jobs.experiment import make_any_task
 
     tk = make_any_task(cfg)
     rule = rule_settings(cfg)

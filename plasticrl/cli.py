@@ -1,4 +1,4 @@
-"""The ``plasticrl`` command: Hydra composes ``conf/``, :mod:`plasticrl.experiment` runs the job.
+"""The ``plasticrl`` command: Hydra composes ``conf/``, :mod:`plasticrl.jobs.experiment` runs the job.
 
 Examples::
 
@@ -76,13 +76,13 @@ from omegaconf import DictConfig
 
 from plasticrl.config import CONF_DIR, GROUPS, SPECIALISING, options
 from plasticrl.errors import EXIT_UNAVAILABLE, EXIT_WRITE, ClusterLost, ConfigError, WriteError
-from plasticrl.faults import Interrupted, interruptible
-from plasticrl.lock import check_free
+from plasticrl.runtime.faults import Interrupted, interruptible
+from plasticrl.runtime.lock import check_free
 
 
 def say(message: str) -> None:
     """Print ``plasticrl: error: <message>`` on a line of its own (after any unfinished progress line)."""
-    from plasticrl.progress import end_line
+    from plasticrl.runtime.progress import end_line
 
     end_line()
     print(f"plasticrl: error: {message}", file=sys.stderr, flush=True)
@@ -173,9 +173,9 @@ def precheck(argv: list[str]) -> None:
     """
     overrides, config_dir, multirun, info = split_argv(argv)
     if config_dir:
-        from plasticrl.envs.family import add_search_dir
+        from plasticrl.kernels.envs.family import add_search_dir
 
-        add_search_dir(config_dir)  # task family modules beside the user's configs (plasticrl.envs.family)
+        add_search_dir(config_dir)  # task family modules beside the user's configs (plasticrl.kernels.envs.family)
     for o in overrides:
         key, _, value = o.partition("=")
         key = key.lstrip("+~")
@@ -186,7 +186,7 @@ def precheck(argv: list[str]) -> None:
                     fail(f"{key}: unknown choice {v!r}; allowed: {', '.join(allowed)}")
     if info:
         return
-    from plasticrl.experiment import prepare
+    from plasticrl.jobs.experiment import prepare
 
     hydra_overrides = [o for o in overrides if o.startswith(("hydra.", "hydra/"))]
     plain = [o for o in overrides if not o.startswith(("hydra.", "hydra/"))]
@@ -384,7 +384,7 @@ def _app(cfg: DictConfig) -> None:
     from plasticrl.api import run_config
 
     hc = HydraConfig.get()
-    from plasticrl.envs.family import add_search_dir
+    from plasticrl.kernels.envs.family import add_search_dir
 
     for entry in hc.searchpath:  # --config-dir: also where a launcher's fresh process finds the task families
         if str(entry).startswith("file://"):
@@ -478,7 +478,7 @@ def main() -> None:
             precheck(argv)
             _app()
         except Interrupted as sig:
-            from plasticrl.progress import end_line
+            from plasticrl.runtime.progress import end_line
 
             end_line()
             print("\n".join(interrupted_lines(sig, argv)), file=sys.stderr)

@@ -49,9 +49,9 @@ def compose(overrides=(), config_dir: str | None = None) -> DictConfig:
 
     overrides = list(overrides)
     if config_dir is not None:
-        from plasticrl.envs.family import add_search_dir
+        from plasticrl.kernels.envs.family import add_search_dir
 
-        add_search_dir(config_dir)  # a task family module beside the user's configs (plasticrl.envs.family)
+        add_search_dir(config_dir)  # a task family module beside the user's configs (plasticrl.kernels.envs.family)
         overrides.append(f"hydra.searchpath=[file://{Path(config_dir).resolve()}]")
     running = GlobalHydra.instance()
     outer = running.hydra if running.is_initialized() else None  # called from inside a Hydra app (a job)

@@ -7,7 +7,7 @@ back (a damaged table, rule or checkpoint) is a :class:`ConfigError` whose key i
 
 :class:`WriteError` is a write the disk refused (full, read-only, gone): the command prints its one
 line and exits with status 74 (``EX_IOERR``); every file written before it is intact, since every
-file is written to a temporary name and renamed into place (:func:`plasticrl.io.atomic_write`).
+file is written to a temporary name and renamed into place (:func:`plasticrl.runtime.io.atomic_write`).
 """
 
 #: The exit status of a write the disk refused (sysexits.h's EX_IOERR).

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from plasticrl.config import compose
-from plasticrl.envs import build_task
+from plasticrl.kernels.envs import build_task
 
 ROOT = Path(__file__).resolve().parent.parent
 TASKS = ("mountain_car", "mountain_car_vp", "ns_mountain_car", "acrobot", "cart_pole")
@@ -33,7 +33,7 @@ def make_task(name: str, observability: str = "partial", *overrides: str):
 def resumed_and_whole(make, evaluate, total: int, cut: int, tmp_path):
     """An optimiser run ``total`` generations straight, and one checkpointed after ``cut`` (through the checkpoint
     file format), restored into a fresh ``make()`` and run to ``total``: ``(resumed, whole, restored_at_cut)``."""
-    from plasticrl.io import load_checkpoint, save_checkpoint
+    from plasticrl.runtime.io import load_checkpoint, save_checkpoint
 
     whole, first = make(), make()
     for _ in range(total):

@@ -11,9 +11,9 @@ import pytest
 
 import plasticrl
 from plasticrl.errors import ConfigError
-from plasticrl.reference import _abcd_change, reference_trial
-from plasticrl.rule import RuleSettings
-from plasticrl.simulate import Simulator
+from plasticrl.oracle.reference import _abcd_change, reference_trial
+from plasticrl.kernels.rule import RuleSettings
+from plasticrl.engine.simulate import Simulator
 
 from .conftest import compose_cfg, some_slow
 
@@ -149,8 +149,8 @@ def test_evolve_abcd_synapse_end_to_end(tmp_path, optimizer):
 
 def test_one_rule_across_tasks_refuses_a_per_synapse_genome(tmp_path):
     """agent=general (one rule for several tasks) and a rule file tested on other tasks: one-line errors."""
-    from plasticrl.experiment import prepare
-    from plasticrl.io import load_rule, save_rule
+    from plasticrl.jobs.experiment import prepare
+    from plasticrl.runtime.io import load_rule, save_rule
 
     with pytest.raises(ConfigError, match="one task at a time"):
         prepare(compose_cfg("+experiment=general", "rule=abcd_synapse", "policy.output=winner"))

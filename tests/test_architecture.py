@@ -92,19 +92,52 @@ def test_the_cycle_finder_finds_a_planted_cycle(tmp_path):
 
 def test_no_import_cycle_in_the_package():
     graph = module_graph(PKG)
-    assert "plasticrl.agents.evolve" in graph and "plasticrl.simulate" in graph["plasticrl.agents.evolve"]
+    assert "plasticrl.jobs.evolve" in graph and "plasticrl.engine.simulate" in graph["plasticrl.jobs.evolve"]
     assert cycles(graph) == []
+
+
+#: The rooms, top to bottom (docs/architecture.md): an import goes from a room to one of a lower rank only.
+RANKS = {"cli": 9, "api": 8, "jobs": 7, "report": 6, "gym": 5, "oracle": 5, "zoo": 5, "engine": 4, "sarsa": 4,
+         "config": 3, "optim": 2, "runtime": 2, "kernels": 1, "analysis": 1, "errors": 0}
+
+
+def room(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "plasticrl"
+
+
+def test_the_package_has_few_modules_at_the_top_and_no_confusable_names():
+    top = sorted(p.stem for p in PKG.glob("*.py"))
+    assert len(top) <= 8, top
+    assert set(RANKS) >= {room(m) for m in module_graph(PKG)} - {"plasticrl"}
+    for a, b in (("agent", "agents"), ("gym_envs", "gym_task"), ("normalise", "rule")):
+        assert not ((PKG / f"{a}.py").exists() and ((PKG / b).exists() or (PKG / f"{b}.py").exists()))
+
+
+def test_imports_point_down_the_rooms():
+    """The layers as the folders show them: every import between rooms goes to a lower rank (deferred imports
+    included); the package's own ``__init__`` (the API's lazy names) stands above them all."""
+    wrong = []
+    for mod, deps in module_graph(PKG).items():
+        a = room(mod)
+        if a == "plasticrl":
+            continue
+        for dep in deps:
+            b = room(dep)
+            if b not in (a, "plasticrl") and RANKS[b] >= RANKS[a]:
+                wrong.append(f"{mod} -> {dep}")
+    assert wrong == []
 
 
 def test_report_imports_no_agent():
     graph = module_graph(PKG)
     for mod, deps in graph.items():
         if mod.startswith("plasticrl.report"):
-            assert not [d for d in deps if d.startswith(("plasticrl.agents", "plasticrl.experiment", "plasticrl.api", "plasticrl.cli"))], mod
+            assert not [d for d in deps if d.startswith(("plasticrl.jobs", "plasticrl.jobs.experiment", "plasticrl.api", "plasticrl.cli"))], mod
 
 
 def test_the_engine_imports_no_plotting_library():
-    code = ("import sys, plasticrl, plasticrl.envs, plasticrl.simulate, plasticrl.cli, plasticrl.api, plasticrl.experiment; "
+    code = ("import sys, plasticrl, plasticrl.kernels.envs, plasticrl.engine.simulate, plasticrl.cli, plasticrl.api, plasticrl.jobs.experiment; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('matplotlib', 'seaborn', 'plotly')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "[]"
@@ -112,7 +145,7 @@ def test_the_engine_imports_no_plotting_library():
 
 def test_run_id_follows_what_shapes_the_agent():
     """An evolve run's id ignores the baseline's and the reproduction's settings, not its own."""
-    from plasticrl.agents.common import run_id
+    from plasticrl.jobs.common import run_id
     from plasticrl.config import compose
 
     base = run_id(compose(["task=mountain_car"]))
@@ -121,7 +154,7 @@ def test_run_id_follows_what_shapes_the_agent():
     for shaping in ("evaluation.trials=3", "policy.order=output", "seed=1", "task.fitness.trials=2", "evaluation.math=portable"):
         assert run_id(compose(["task=mountain_car", shaping])) != base, shaping
     # libm, the default, leaves the ids (and checkpoints) of the runs made before evaluation.math existed as they were
-    from plasticrl.agents.evolve import config_hash
+    from plasticrl.jobs.evolve import config_hash
 
     from omegaconf import open_dict
 

@@ -7,11 +7,11 @@ import numba
 import numpy as np
 import pytest
 
-import plasticrl.reference as reference
-from plasticrl.branches import expected_returns
-from plasticrl.paper import TABLE4
-from plasticrl.rule import RuleSettings, rule_size
-from plasticrl.simulate import Simulator
+import plasticrl.oracle.reference as reference
+from plasticrl.engine.branches import expected_returns
+from plasticrl.analysis.paper import TABLE4
+from plasticrl.kernels.rule import RuleSettings, rule_size
+from plasticrl.engine.simulate import Simulator
 
 from .conftest import make_task, some_slow
 
@@ -128,7 +128,7 @@ def test_expected_returns_past_the_cap_say_so_and_stay_close():
 def test_memo_plan_takes_the_job_runner_it_is_given():
     """memo_plan calls the runner it is handed (no climb back up into Simulator), once per wave, and its plan
     gives the numbers of simulating every trial."""
-    from plasticrl.branches import memo_plan
+    from plasticrl.engine.branches import memo_plan
 
     task = make_task("mountain_car", "partial", "task.max_steps=300")
     sim = Simulator(task, RuleSettings(), memo=False)

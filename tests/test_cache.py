@@ -24,7 +24,7 @@ def test_cache_dir_changes_with_any_source_file(tmp_path):
 PROBE = textwrap.dedent('''
     import numba, plasticrl
     from numba import njit
-    from plasticrl.rule import squash
+    from plasticrl.kernels.rule import squash
     from user_mod import twice
     twice(1.0); squash(1.0)
     print(repr(numba.config.CACHE_DIR))

@@ -165,7 +165,7 @@ def test_a_crafted_checkpoint_runs_no_code(tmp_path, cli_env, name):
 
 
 def test_frames_of_two_seeds_pooled_keep_their_runs_apart(tmp_path, cli_env):
-    from plasticrl.stats import per_trial_means
+    from plasticrl.analysis.stats import per_trial_means
 
     frames = []
     for seed in (0, 1):
@@ -217,7 +217,7 @@ def test_study_sweeps_without_dash_m_one_folder_per_cell_and_skips_what_is_done(
     assert res2.stdout.count("done earlier") == 4
     assert {p: p.stat().st_mtime_ns for p in sweep.rglob("*.parquet")} == before
     # each cell logged both invocations, with what they ran on; the report counts the combinations
-    from plasticrl.provenance import read_provenance
+    from plasticrl.runtime.provenance import read_provenance
     from plasticrl.report.report import run_machines
 
     logs = [read_provenance(p) for p in sorted(sweep.rglob("provenance.jsonl"))]

@@ -4,7 +4,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from plasticrl.config import options
-from plasticrl.experiment import prepare
+from plasticrl.jobs.experiment import prepare
 
 from .conftest import compose_cfg
 

@@ -10,8 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from plasticrl.envs import acrobot as _ac, build_task
-from plasticrl.envs.core import env_reset, env_step, observe
+from plasticrl.kernels.envs import acrobot as _ac, build_task
+from plasticrl.kernels.envs.core import env_reset, env_step, observe
 from plasticrl.errors import ConfigError
 
 from .conftest import compose_cfg, make_task

@@ -6,12 +6,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from plasticrl import paper
-from plasticrl.agents import evolve as evolution
-from plasticrl.agents.common import TestSpec, run_test_phase
-from plasticrl.agents.evolve import LocalBackend
-from plasticrl.experiment import prepare
-from plasticrl.simulate import Simulator
+from plasticrl.analysis import paper
+from plasticrl.jobs import evolve as evolution
+from plasticrl.jobs.common import TestSpec, run_test_phase
+from plasticrl.jobs.evolve import LocalBackend
+from plasticrl.jobs.experiment import prepare
+from plasticrl.engine.simulate import Simulator
 
 from .conftest import compose_cfg, make_task
 
@@ -97,9 +97,9 @@ def test_training_made_on_another_task_is_refused_though_the_config_is_the_same(
     checkpoint from before the task was recorded, resume to the same tables."""
     from omegaconf import OmegaConf
 
-    from plasticrl.envs import build_task
+    from plasticrl.kernels.envs import build_task
     from plasticrl.errors import ConfigError
-    from plasticrl.io import load_checkpoint, save_checkpoint
+    from plasticrl.runtime.io import load_checkpoint, save_checkpoint
 
     cfg = compose_cfg("task=cart_pole", *SMALL, "task.max_steps=60", *POLE)
     two = build_task(cfg.task, "partial")
@@ -220,7 +220,7 @@ def test_validated_selection_keeps_k_distinct_candidates_a_trial_and_the_best_va
 
 
 def test_best_ever_ignores_the_validation_keys_and_keeps_its_run_id():
-    from plasticrl.agents.common import run_id
+    from plasticrl.jobs.common import run_id
 
     base = compose_cfg("task=mountain_car")
     other = compose_cfg("task=mountain_car", "evolution.validation.trials=7", "optimizer.stagnation=5")

@@ -5,7 +5,7 @@ import numpy as np
 import plasticrl
 from plasticrl.cli import sweep_jobs
 from plasticrl.report.families import budget_line, collect, evaluations_to_best, families_table
-from plasticrl.stats import per_trial_means
+from plasticrl.analysis.stats import per_trial_means
 
 from .conftest import compose_cfg
 
@@ -52,7 +52,7 @@ def test_every_committed_cell_is_what_its_command_makes():
     keys, which shape no number) gives the run id the row's tables carry."""
     import pandas as pd
 
-    from plasticrl.agents.common import run_id
+    from plasticrl.jobs.common import run_id
 
     from .conftest import ROOT
 

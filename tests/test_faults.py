@@ -15,9 +15,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from plasticrl.io import load_checkpoint
-from plasticrl.provenance import PROVENANCE_LOG, read_provenance
-from plasticrl.lock import LOCK, LockError, acquire, check_free, release
+from plasticrl.runtime.io import load_checkpoint
+from plasticrl.runtime.provenance import PROVENANCE_LOG, read_provenance
+from plasticrl.runtime.lock import LOCK, LockError, acquire, check_free, release
 
 from .conftest import CLI, plasticrl, some_slow
 
@@ -126,7 +126,7 @@ def test_a_signal_while_a_launchers_workers_run_the_jobs_does_not_say_nothing_wa
     """hydra/launcher=local: the jobs run in worker processes, so this process started none itself; the sweep's
     folder says which jobs started (make reproduce at the paper's scale said "nothing was written" here)."""
     from plasticrl.cli import RUNNING, interrupted_lines
-    from plasticrl.faults import Interrupted
+    from plasticrl.runtime.faults import Interrupted
 
     try:
         RUNNING.update(sweep=tmp_path)
@@ -146,7 +146,7 @@ def test_a_sweep_job_another_process_runs_is_listed_as_running_not_finished(tmp_
     """Two commands on one sweep folder (``make study`` cells started side by side): the interrupted one must
     not list the other's job, still training, as finished."""
     from plasticrl.cli import RUNNING, interrupted_lines
-    from plasticrl.faults import Interrupted
+    from plasticrl.runtime.faults import Interrupted
 
     for job in ("a", "b", "c"):
         (tmp_path / job / ".hydra").mkdir(parents=True)
@@ -235,7 +235,7 @@ def test_a_sweep_mapping_two_jobs_to_one_directory_is_refused_at_the_precheck(tm
 FAULTY = '''
 import errno, os, subprocess
 from pathlib import Path
-import plasticrl.io as io
+import plasticrl.runtime.io as io
 target, nth, mode = os.environ["FAULT_FILE"], int(os.environ["FAULT_NTH"]), os.environ["FAULT_MODE"]
 real, seen = io.atomic_write, [0]
 
@@ -383,7 +383,7 @@ def test_a_damaged_file_in_a_run_directory_is_one_line_naming_it(name, damage, u
 
     from plasticrl.api import run_config
     from plasticrl.errors import ConfigError
-    from plasticrl.io import online_frame, write_parquet
+    from plasticrl.runtime.io import online_frame, write_parquet
 
     src, cfg = finished
     out = tmp_path / "run"
@@ -438,7 +438,7 @@ def test_written_files_get_the_mode_open_gives_them_not_mkstemps_private_one(mas
 
     import numpy as np
 
-    from plasticrl.io import online_frame, write_parquet, write_text
+    from plasticrl.runtime.io import online_frame, write_parquet, write_text
 
     old = os.umask(mask)
     try:
@@ -564,7 +564,7 @@ def test_sigterm_in_testing_under_the_default_display_is_one_line_and_the_rerun_
 
 def test_an_error_said_while_the_progress_line_is_open_starts_a_line_of_its_own(capsys):
     from plasticrl.cli import say
-    from plasticrl.progress import Progress
+    from plasticrl.runtime.progress import Progress
 
     bar = Progress("evolving cosyne on mountain_car: generations", 10)
     bar.shown -= 2.0  # as if a second had passed since the last draw

@@ -6,13 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from plasticrl.agents.common import rule_settings
-from plasticrl.agents.transfer import MATRIX_COLUMNS, matrix, task_setups, test_on_tasks
+from plasticrl.jobs.common import rule_settings
+from plasticrl.jobs.transfer import MATRIX_COLUMNS, matrix, task_setups, test_on_tasks
 from plasticrl.config import compose
 from plasticrl.errors import ConfigError
-from plasticrl.experiment import prepare
-from plasticrl.normalise import bounds, denormalise, normalise
-from plasticrl.paper import TABLE4
+from plasticrl.jobs.experiment import prepare
+from plasticrl.analysis.scale import bounds, denormalise, normalise
+from plasticrl.analysis.paper import TABLE4
 from plasticrl.report.general import comparison, pivot
 
 from .conftest import plasticrl

@@ -1,4 +1,4 @@
-"""The gymnasium environments (plasticrl.gym_envs) against the kernels they wrap and gymnasium itself.
+"""The gymnasium environments (plasticrl.gym.envs) against the kernels they wrap and gymnasium itself.
 
 Each registered id passes gymnasium's ``check_env``; a rollout through the env equals, observation by
 observation and reward by reward, the same actions fed to ``env_reset`` / ``env_step`` / ``observe``
@@ -19,8 +19,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from hydra.errors import ConfigCompositionException
 
-import plasticrl.gym_envs as ge
-from plasticrl.envs.core import MAX_STATE, env_reset, env_step, observe
+import plasticrl.gym.envs as ge
+from plasticrl.kernels.envs.core import MAX_STATE, env_reset, env_step, observe
 from plasticrl.errors import ConfigError
 
 IDS = tuple(ge.ENV_IDS)

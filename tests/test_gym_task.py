@@ -1,8 +1,8 @@
-"""task=gym: any gymnasium env as a task (plasticrl.gym_task) and PlasticAgent (plasticrl.agent).
+"""task=gym: any gymnasium env as a task (plasticrl.gym.task) and PlasticAgent (plasticrl.gym.agent).
 
 The oracle for the agent-step kernel is the fused kernel itself on our own envs: ``task=gym
 task.id=plasticrl/<Task>-v0`` must give byte-identical returns, steps, final weights and tie logs to the
-built-in task (the fused kernel is checked against plasticrl.reference in test_simulate). On gymnasium's own
+built-in task (the fused kernel is checked against plasticrl.oracle.reference in test_simulate). On gymnasium's own
 CartPole-v1 the batched path must equal PlasticAgent driven by a plain loop over one gymnasium.make env per
 trial, seeded as documented.
 """
@@ -15,14 +15,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from plasticrl.agent import PlasticAgent, obs_scaling
-from plasticrl.agents.common import rule_settings
+from plasticrl.gym.agent import PlasticAgent, obs_scaling
+from plasticrl.jobs.common import rule_settings
 from plasticrl.config import compose
 from plasticrl.errors import ConfigError
-from plasticrl.experiment import make_any_task, prepare
-from plasticrl.gym_task import GymSimulator, env_seed
-from plasticrl.paper import TABLE4
-from plasticrl.simulate import Simulator
+from plasticrl.jobs.experiment import make_any_task, prepare
+from plasticrl.gym.task import GymSimulator, env_seed
+from plasticrl.analysis.paper import TABLE4
+from plasticrl.engine.simulate import Simulator
 
 GYM_IDS = {"mountain_car": "plasticrl/MountainCar-v0", "acrobot": "plasticrl/Acrobot-v0", "cart_pole": "plasticrl/CartPole-v0",
            "ns_mountain_car": "plasticrl/NSMountainCar-v0"}
@@ -85,7 +85,7 @@ def test_plastic_agent_in_a_plain_loop_is_the_fused_kernel():
     fused, _ = pair("mountain_car", max_steps=300)
     w = np.asarray(TABLE4["mountain_car"])
     ro = fused.run(w[None], 2, 3, seed=4, first_rule=2, memo=False)
-    import plasticrl.gym_envs as ge
+    import plasticrl.gym.envs as ge
 
     ge.register_envs()
     env = gymnasium.make("plasticrl/MountainCar-v0", observability="partial", max_steps=300)

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import plasticrl
-from plasticrl.lanes import lanes_kernel
-from plasticrl.simd import approximation_errors, fast_cos, fast_sin, fast_tanh, libm as _libm
-from plasticrl.simulate import KernelSpec, RuleSettings, Simulator, population_kernel
+from plasticrl.engine.lanes import lanes_kernel
+from plasticrl.kernels.simd import approximation_errors, fast_cos, fast_sin, fast_tanh, libm as _libm
+from plasticrl.engine.simulate import KernelSpec, RuleSettings, Simulator, population_kernel
 
 from .conftest import some_slow
 
@@ -234,14 +234,14 @@ def test_fast_transcendentals_error_bound():
 
 
 def test_the_default_kernel_is_lanes_and_every_choice_gives_the_scalar_numbers_or_says_so():
-    from plasticrl.agents.common import make_simulator
+    from plasticrl.jobs.common import make_simulator
     from plasticrl.config import compose
     from plasticrl.errors import ConfigError
-    from plasticrl.simulate import Simulator
+    from plasticrl.engine.simulate import Simulator
 
     cfg = compose(["task=acrobot"])
     task = plasticrl.make_task("acrobot", max_steps=200)
-    from plasticrl.simulate import DEFAULT_KERNEL
+    from plasticrl.engine.simulate import DEFAULT_KERNEL
 
     assert cfg.evaluation.kernel == DEFAULT_KERNEL == "lanes" and make_simulator(cfg, task).kernel == "lanes"
     W = np.random.default_rng(5).uniform(-1, 1, (3, 6))
@@ -256,7 +256,7 @@ def test_the_default_kernel_is_lanes_and_every_choice_gives_the_scalar_numbers_o
 def test_a_wave_of_fewer_jobs_than_lanes_runs_on_the_scalar_kernel():
     """evaluation.kernel=lanes: the kernel is chosen per wave; fewer jobs than lanes take the scalar kernel
     (the same bytes, no masked lanes), lanes_fast never does (its numbers are its own)."""
-    from plasticrl.lanes import LANES
+    from plasticrl.engine.lanes import LANES
 
     sim = _sim("mc_eq3", 0)
     assert sim.kernel == "lanes"

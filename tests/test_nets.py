@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from plasticrl.policy import policy_forward, select_action, synapse_order
-from plasticrl.rule import rule_input_names, rule_size, sweep_eq1, sweep_eq2, sweep_eq3
+from plasticrl.kernels.policy import policy_forward, select_action, synapse_order
+from plasticrl.kernels.rule import rule_input_names, rule_size, sweep_eq1, sweep_eq2, sweep_eq3
 
 
 def _py_sweep(W, order, inputs_of, w, y, reset_each=False):

@@ -10,7 +10,7 @@ import time
 import pandas as pd
 import pytest
 
-from plasticrl.io import load_checkpoint
+from plasticrl.runtime.io import load_checkpoint
 
 from .test_evolution import _tables
 

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from plasticrl.errors import ConfigError
-from plasticrl.provenance import (PROVENANCE_LOG, git_commit, invocation, libm_fingerprint, machine,
+from plasticrl.runtime.provenance import (PROVENANCE_LOG, git_commit, invocation, libm_fingerprint, machine,
                                   read_provenance)
 from plasticrl.report.report import run_machines
 
@@ -20,7 +20,7 @@ NO_FMA = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F"
 def fingerprint_in(env_extra: dict) -> str:
     import os
 
-    code = "from plasticrl.provenance import libm_fingerprint; print(libm_fingerprint())"
+    code = "from plasticrl.runtime.provenance import libm_fingerprint; print(libm_fingerprint())"
     res = subprocess.run([sys.executable, "-c", code], env={**os.environ, **env_extra}, capture_output=True,
                          text=True, check=True)
     return res.stdout.strip()
@@ -131,10 +131,10 @@ def test_run_machines_counts_the_combinations_that_decide_the_numbers(tmp_path):
 MACHINE_RUN = """
 import hashlib, sys
 import numpy as np
-from plasticrl.agents.common import rule_settings
+from plasticrl.jobs.common import rule_settings
 from plasticrl.config import compose
-from plasticrl.envs import build_task
-from plasticrl.simulate import Simulator
+from plasticrl.kernels.envs import build_task
+from plasticrl.engine.simulate import Simulator
 cfg = compose(["task=acrobot"])
 task, rule = build_task(cfg.task, "partial"), rule_settings(cfg)
 # 64 random rules from near zero to large: a few of their trials meet an input where glibc's variants part

@@ -92,8 +92,8 @@ def cluster():
 def test_a_worker_killed_mid_generation_is_retried_and_the_generation_equals_the_local_backend(cluster):
     import ray
 
-    from plasticrl.agents.evolve import Fitness, LocalBackend, make_backend
-    from plasticrl.simulate import Simulator
+    from plasticrl.jobs.evolve import Fitness, LocalBackend, make_backend
+    from plasticrl.engine.simulate import Simulator
 
     from .conftest import compose_cfg, make_task
 

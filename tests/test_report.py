@@ -11,10 +11,10 @@ from matplotlib import image as mpimg
 from scipy import stats
 
 from plasticrl.errors import ConfigError
-from plasticrl import paper
+from plasticrl.analysis import paper
 from plasticrl.report import figures
 from plasticrl.report.report import find_inputs, part_costs, redraw, write_report
-from plasticrl.stats import per_trial_means
+from plasticrl.analysis.stats import per_trial_means
 from plasticrl.report.tables import (
     format_number,
     format_p,
@@ -286,7 +286,7 @@ def test_redraw_from_parquet_files(tmp_path):
 
 
 def test_part_costs_sum_the_runs_that_ran_a_part_and_refuse_what_is_not_a_log(tmp_path):
-    from plasticrl.io import log_part
+    from plasticrl.runtime.io import log_part
 
     task_dir = tmp_path / "sweep" / "cart_pole"
     task_dir.mkdir(parents=True)

@@ -7,7 +7,7 @@ from scipy import stats
 
 from plasticrl.report import write_report
 from plasticrl.report.tables import table2_long, rule_vs_sarsa
-from plasticrl.stats import rank_biserial, run_values
+from plasticrl.analysis.stats import rank_biserial, run_values
 
 
 def runs_online(rule_levels, sarsa_level=-150.0, trials=30, episodes=4, task="mountain_car"):
@@ -110,7 +110,7 @@ def test_the_protocol_grid_summary_reads_each_run_folder_as_its_tables_say(tmp_p
     tables, and a U-test row per factor."""
     from omegaconf import OmegaConf
 
-    from plasticrl.experiment import prepare
+    from plasticrl.jobs.experiment import prepare
     from plasticrl.report.__main__ import main as report_main
 
     from .conftest import compose_cfg

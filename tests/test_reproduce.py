@@ -6,8 +6,8 @@ import sys
 import pandas as pd
 import pytest
 
-from plasticrl import paper
-from plasticrl.paper import TABLE2
+from plasticrl.analysis import paper
+from plasticrl.analysis.paper import TABLE2
 
 from .conftest import compose_cfg, plasticrl
 
@@ -134,7 +134,7 @@ def test_a_profile_that_changes_the_task_runs_on_its_own_task(tmp_path):
 def test_a_finished_part_made_with_other_settings_is_refused_in_one_line_and_nothing_changes(tmp_path):
     """A rerun of `make reproduce` skips finished parts; one made with other settings for that part (session 13's
     profile cells were taken so) is refused before anything runs, naming the config nodes that differ."""
-    from plasticrl.agents.reproduce import PART_KEY
+    from plasticrl.jobs.reproduce import PART_KEY
     from plasticrl.api import compose_job, run_config
     from plasticrl.errors import ConfigError
 

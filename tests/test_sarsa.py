@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from plasticrl.envs import build_task
+from plasticrl.kernels.envs import build_task
 from plasticrl.errors import ConfigError
 from plasticrl.sarsa import SarsaSettings, run_sarsa
 from plasticrl.sarsa.agent import (
@@ -176,9 +176,9 @@ def test_trials_in_chunks_equal_one_run_and_a_stopped_test_resumes_from_its_save
     trials, each saved, and a rerun starts after them. The chunks are compared with one uninterrupted run."""
     import pandas as pd
 
-    import plasticrl.agents.sarsa as agent_sarsa
-    from plasticrl.agents.common import CHUNKS_KEY, TestSpec
-    from plasticrl.io import online_frame
+    import plasticrl.jobs.sarsa as agent_sarsa
+    from plasticrl.jobs.common import CHUNKS_KEY, TestSpec
+    from plasticrl.runtime.io import online_frame
 
     task, s = task_and_settings("mountain_car", "partial")
     whole = run_sarsa(task, s, 4, 15, seed=3)

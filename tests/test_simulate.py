@@ -4,10 +4,10 @@ import numba
 import numpy as np
 import pytest
 
-from plasticrl.paper import TABLE4
-from plasticrl.reference import reference_trial
-from plasticrl.rule import rule_size
-from plasticrl.simulate import RuleSettings, Simulator
+from plasticrl.analysis.paper import TABLE4
+from plasticrl.oracle.reference import reference_trial
+from plasticrl.kernels.rule import rule_size
+from plasticrl.engine.simulate import RuleSettings, Simulator
 
 from .conftest import make_task
 
@@ -110,7 +110,7 @@ def test_weights_carry_over_across_episodes_and_restart_per_trial():
 
 def test_output_layer_readings_closed_form():
     """policy.output: what the rule sees as "post" after the argmax, checked on one hand-computed step."""
-    from plasticrl.policy import OUTPUT_NAMES, output_activation
+    from plasticrl.kernels.policy import OUTPUT_NAMES, output_activation
 
     for mode, expected in (("tanh", [0.2, -0.5, 0.7]), ("winner", [0.0, 0.0, 0.7]), ("onehot", [0.0, 0.0, 1.0])):
         out = np.array([0.2, -0.5, 0.7])

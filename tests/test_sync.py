@@ -16,12 +16,12 @@ import numba
 import numpy as np
 import pytest
 
-from plasticrl.agents.common import rule_settings
+from plasticrl.jobs.common import rule_settings
 from plasticrl.errors import ConfigError
-from plasticrl.paper import TABLE4
-from plasticrl.reference import reference_sync_trial, reference_trial
-from plasticrl.rule import SYNC_TANH_WARNING, squash, sync_eq1, sync_eq2, sync_eq3, sync_push_history
-from plasticrl.simulate import RuleSettings, Simulator
+from plasticrl.analysis.paper import TABLE4
+from plasticrl.oracle.reference import reference_sync_trial, reference_trial
+from plasticrl.kernels.rule import SYNC_TANH_WARNING, squash, sync_eq1, sync_eq2, sync_eq3, sync_push_history
+from plasticrl.engine.simulate import RuleSettings, Simulator
 
 from .conftest import compose_cfg, make_task
 

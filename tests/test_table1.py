@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from plasticrl.envs.mountain_car import VP_PENALTY
+from plasticrl.kernels.envs.mountain_car import VP_PENALTY
 from plasticrl.sarsa import table1
 from plasticrl.sarsa.table1 import TINY_BUDGET, exact_optimum, level_task, replay
 

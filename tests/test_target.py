@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
-from plasticrl.agents import evolve as evolution
-from plasticrl.agents.common import run_id
+from plasticrl.jobs import evolve as evolution
+from plasticrl.jobs.common import run_id
 from plasticrl.errors import ConfigError
-from plasticrl.experiment import prepare
+from plasticrl.jobs.experiment import prepare
 
 from .conftest import compose_cfg
 

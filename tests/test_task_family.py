@@ -10,9 +10,9 @@ import pandas as pd
 import pytest
 
 from plasticrl.config import compose
-from plasticrl.envs import build_task
-from plasticrl.envs.core import env_observe, env_reset, env_step
-from plasticrl.envs.family import FamilyHandle, add_search_dir, load_family
+from plasticrl.kernels.envs import build_task
+from plasticrl.kernels.envs.core import env_observe, env_reset, env_step
+from plasticrl.kernels.envs.family import FamilyHandle, add_search_dir, load_family
 from plasticrl.errors import ConfigError
 from tests.conftest import ROOT, some_slow
 
@@ -71,8 +71,8 @@ def test_partial_observability_is_the_angle_without_its_velocity():
 @pytest.mark.parametrize("update", some_slow(["async", "sync"], fast=(0,)))  # sync on lanes: test_lanes.py
 def test_both_kernels_give_byte_identical_numbers(update):
     """Scalar and lanes kernels on the outside family: returns, steps, final weights and tie logs."""
-    from plasticrl.rule import RuleSettings
-    from plasticrl.simulate import Simulator
+    from plasticrl.kernels.rule import RuleSettings
+    from plasticrl.engine.simulate import Simulator
 
     task = pendulum()
     rule = RuleSettings(update=update, state_reset="episode" if update == "sync" else "step")
@@ -88,7 +88,7 @@ def test_gymnasium_wrapper_runs_the_outside_family():
     gym = pytest.importorskip("gymnasium")
     from gymnasium.utils.env_checker import check_env
 
-    from plasticrl.gym_envs import make_env
+    from plasticrl.gym.envs import make_env
 
     env = make_env("pendulum", "full", config_dir=str(CONF))
     np.testing.assert_array_equal(env.observation_space.low, [-1.0, -1.0, -1.0])
@@ -118,7 +118,7 @@ def _family_module(tmp_path, name, body):
 
 GOOD = """
     from numba import njit
-    from plasticrl.simd.generic import ld, splat, st
+    from plasticrl.kernels.simd.generic import ld, splat, st
     STATE_NAMES = ("x",)
     PARAM_NAMES = ("n_actions",)
     @njit

@@ -10,7 +10,7 @@ from omegaconf import OmegaConf
 import plasticrl
 from plasticrl import zoo
 from plasticrl.errors import ConfigError
-from plasticrl.experiment import prepare
+from plasticrl.jobs.experiment import prepare
 
 from .conftest import compose_cfg, plasticrl as cli
 

@@ -2,7 +2,7 @@
 
 A task YAML names it by module path (``task.family: pendulum_family``, ``conf/task/pendulum.yaml``); the
 CLI finds this file beside its ``--config-dir`` (``plasticrl --config-dir examples/families/conf
-task=pendulum``), or anywhere on ``PYTHONPATH``. What a family declares: :mod:`plasticrl.envs.family`.
+task=pendulum``), or anywhere on ``PYTHONPATH``. What a family declares: :mod:`plasticrl.kernels.envs.family`.
 
 Dynamics (gymnasium ``classic_control/pendulum.py``, the same float operations in the same order)::
 
@@ -20,7 +20,7 @@ float64. No terminal state: the task's ``max_steps`` (200, gymnasium's ``TimeLim
 Observables ``cos_theta, sin_theta, theta_dot`` (gymnasium's observation); the paper's partial
 observability keeps the angle's cosine and sine and drops the velocity.
 
-Every function is written once in :mod:`plasticrl.simd.generic`'s vocabulary: numba compiles it for a
+Every function is written once in :mod:`plasticrl.kernels.simd.generic`'s vocabulary: numba compiles it for a
 float64 (the scalar kernel) and for a lane vector (the lane kernel), byte-identical.
 """
 
@@ -28,7 +28,7 @@ import math
 
 from numba import njit
 
-from plasticrl.simd.generic import floor, ld, sincos, splat, st, where
+from plasticrl.kernels.simd.generic import floor, ld, sincos, splat, st, where
 
 STATE_NAMES = ("theta", "theta_dot")
 OBS_NAMES = ("cos_theta", "sin_theta", "theta_dot")

@@ -8,7 +8,7 @@
 
 from plasticrl.report.figures import figure1, figure2a, figure2b
 from plasticrl.report.report import redraw, write_report
-from plasticrl.stats import per_trial_means
+from plasticrl.analysis.stats import per_trial_means
 from plasticrl.report.tables import table1_view, table2, to_markdown
 
 __all__ = [

@@ -13,7 +13,7 @@ def schedules(root: Path):
     Read from the ``.hydra/config.yaml`` that the NS job left under ``root``, so a redraw needs no
     simulation and no config composition. ``(None, None)`` when there is no NS job.
     """
-    from plasticrl.envs import build_task, with_schedule
+    from plasticrl.kernels.envs import build_task, with_schedule
 
     for path in sorted(Path(root).rglob(".hydra/config.yaml")):
         cfg = OmegaConf.load(path)

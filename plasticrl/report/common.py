@@ -4,7 +4,7 @@
   readings table and the per-task summaries (they show it signed or as a size);
 * :func:`header`: the title, the time of writing and the "Budget and run time" section of a report;
 * :func:`write_markdown`, :func:`write_csv`: a report's lines or a summary table onto disk atomically
-  (:func:`plasticrl.io.atomic_write`: a temporary file renamed into place, so an interrupted write leaves the
+  (:func:`plasticrl.runtime.io.atomic_write`: a temporary file renamed into place, so an interrupted write leaves the
   earlier file); the figures (``figures.save_figure``) and parquet tables are written the same way.
 """
 
@@ -16,7 +16,7 @@ import math
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
-from plasticrl.io import atomic_write, write_text
+from plasticrl.runtime.io import atomic_write, write_text
 
 __all__ = ["duration", "flatten", "gap", "header", "write_csv", "write_markdown"]
 

@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from plasticrl import paper
+from plasticrl.analysis import paper
 from plasticrl.errors import ConfigError
-from plasticrl.io import write_text
+from plasticrl.runtime.io import write_text
 from plasticrl.report import families, study
 from plasticrl.report.common import duration
 from plasticrl.report.study import choice_markdown, readings_markdown, readings_table

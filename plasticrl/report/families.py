@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from plasticrl.io import read_table
-from plasticrl.stats import per_trial_means
+from plasticrl.runtime.io import read_table
+from plasticrl.analysis.stats import per_trial_means
 from plasticrl.report.common import write_csv
 from plasticrl.report.tables import format_number, to_markdown
 
@@ -139,7 +139,7 @@ def rule_tests(cells: pd.DataFrame) -> str:
     """Per task: Eq. 3 against each linear rule, one observation per run (a run's test median), Mann–Whitney U
     two-sided, over every optimiser's runs pooled and per optimiser. ``U_eq3`` near ``n_eq3 * n_other`` means Eq. 3
     is higher."""
-    from plasticrl.stats import mann_whitney
+    from plasticrl.analysis.stats import mann_whitney
 
     rows = []
     for task in [t for t in TASKS if t in set(cells["task"])]:

@@ -22,8 +22,8 @@ from matplotlib.figure import Figure
 
 from plasticrl.errors import ConfigError
 
-from plasticrl import paper
-from plasticrl.stats import ONLINE_COLUMNS
+from plasticrl.analysis import paper
+from plasticrl.analysis.stats import ONLINE_COLUMNS
 from plasticrl.report.tables import generation_labels, ordered, require_columns
 
 DPI = 100
@@ -61,8 +61,8 @@ def new_figure(size_in) -> Figure:
 
 
 def save_figure(fig: Figure, path) -> Path:
-    """``fig`` as a PNG at ``path``, atomically (:func:`plasticrl.io.atomic_write`)."""
-    from plasticrl.io import atomic_write
+    """``fig`` as a PNG at ``path``, atomically (:func:`plasticrl.runtime.io.atomic_write`)."""
+    from plasticrl.runtime.io import atomic_write
 
     return atomic_write(Path(path), lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
 

@@ -4,7 +4,7 @@ Sections 1 and 5 of the paper ask whether rules transfer between domains and whe
 several domains can be general. The agents ``agents/transfer.py`` and ``agents/general.py`` write the
 tables; this module turns them into ``report.md`` and a heatmap (it imports no agent). Every number is
 the Table 2 measure (mean over trials of each trial's mean return over its last N episodes, Section 4)
-and its normalised value, :mod:`plasticrl.normalise` (0 = Table 2's Gen 0 level, 1 = the task's best
+and its normalised value, :mod:`plasticrl.analysis.scale` (0 = Table 2's Gen 0 level, 1 = the task's best
 known level).
 
 * :func:`write_transfer_report`: the transfer matrix as a table and a heatmap (``transfer.png``);
@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from plasticrl import paper
-from plasticrl.normalise import NORMALISED_TASKS
+from plasticrl.analysis import paper
+from plasticrl.analysis.scale import NORMALISED_TASKS
 from plasticrl.report.common import header, write_csv, write_markdown
 from plasticrl.report.figures import new_figure, save_figure
 from plasticrl.report.tables import format_number, ordered, to_markdown

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from plasticrl import paper
+from plasticrl.analysis import paper
 from plasticrl.errors import ConfigError
-from plasticrl.io import read_table
-from plasticrl.stats import mann_whitney, spread
+from plasticrl.runtime.io import read_table
+from plasticrl.analysis.stats import mann_whitney, spread
 from plasticrl.report.common import write_csv, write_markdown
 from plasticrl.report.report import horizon_values
 

@@ -31,13 +31,13 @@ import pandas as pd
 
 from plasticrl.errors import ConfigError
 
-from plasticrl import paper
+from plasticrl.analysis import paper
 from plasticrl.report import figures
-from plasticrl.io import PARTS_LOG, read_parts_log, write_parquet
-from plasticrl.stats import RUN_COLUMNS, run_values
-from plasticrl.provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
+from plasticrl.runtime.io import PARTS_LOG, read_parts_log, write_parquet
+from plasticrl.analysis.stats import RUN_COLUMNS, run_values
+from plasticrl.runtime.provenance import NUMERIC_FIELDS, PROVENANCE_LOG, git_commit, read_provenance, software_versions
 from plasticrl.report.common import duration, gap as relative_gap, header, write_csv, write_markdown
-from plasticrl.stats import per_trial_means
+from plasticrl.analysis.stats import per_trial_means
 from plasticrl.report.tables import (
     categorise,
     generation_labels,
@@ -435,7 +435,7 @@ def _readings(online_df: pd.DataFrame):
 
 def table2_seeds(online_df: pd.DataFrame) -> pd.DataFrame:
     """``table2_seeds.csv`` (:data:`TABLE2_SEEDS_COLUMNS`): one row per (task, agent, run) with that run's Table 2
-    value (:func:`plasticrl.stats.run_values`), so that a committed cell can be compared seed by seed with
+    value (:func:`plasticrl.analysis.stats.run_values`), so that a committed cell can be compared seed by seed with
     another command's run of the same settings."""
     values = run_values(online_df).astype({"task": str, "agent": str})
     horizons = horizon_values(online_df)
@@ -451,8 +451,8 @@ def table2_seeds(online_df: pd.DataFrame) -> pd.DataFrame:
 
 def horizon_values(online_df: pd.DataFrame) -> pd.DataFrame:
     """One row per (task, agent, run): ``fitness_window``, the test's mean return over the episodes Section 3.5's
-    fitness scores (:func:`plasticrl.paper.fitness_window`: episodes 8-10, all 350 on the NS task), and
-    ``first_50``, over its first :data:`~plasticrl.paper.FIRST_EPISODES` episodes (the mean over trials of each
+    fitness scores (:func:`plasticrl.analysis.paper.fitness_window`: episodes 8-10, all 350 on the NS task), and
+    ``first_50``, over its first :data:`~plasticrl.analysis.paper.FIRST_EPISODES` episodes (the mean over trials of each
     trial's mean): beside Table 2's last episodes, they show whether the curve drifts after the fitness's horizon."""
     df = online_df.astype({"task": str, "agent": str})
     keys = ["task", "agent", *(c for c in RUN_COLUMNS if c in df.columns)]
@@ -487,7 +487,7 @@ def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str
 
 
 def part_costs(run_dirs_or_glob) -> pd.DataFrame:
-    """Each part's wall time from the ``parts.csv`` logs under the given folders (:func:`plasticrl.io.log_part`):
+    """Each part's wall time from the ``parts.csv`` logs under the given folders (:func:`plasticrl.runtime.io.log_part`):
     one row per (task, part) with ``runs`` (runs of the command that ran it) and ``wall_s`` (their sum); empty
     where no run logged its parts. A log that is not one is a :class:`ConfigError` naming the file."""
     frames = [read_parts_log(path) for root in _expand(run_dirs_or_glob) if root.is_dir()
@@ -501,8 +501,8 @@ def part_costs(run_dirs_or_glob) -> pd.DataFrame:
 
 def run_machines(run_dirs_or_glob) -> pd.DataFrame:
     """What the runs under the given folders ran on, from their ``provenance.jsonl`` logs
-    (:func:`plasticrl.provenance.invocation`): one row per distinct combination of the fields that decide the
-    numbers (:data:`~plasticrl.provenance.NUMERIC_FIELDS`, with the CPU's features), with ``invocations`` (lines)
+    (:func:`plasticrl.runtime.provenance.invocation`): one row per distinct combination of the fields that decide the
+    numbers (:data:`~plasticrl.runtime.provenance.NUMERIC_FIELDS`, with the CPU's features), with ``invocations`` (lines)
     and ``folders``; empty where no run logged one."""
     rows = []
     for root in _expand(run_dirs_or_glob):

@@ -25,8 +25,8 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from plasticrl import paper
-from plasticrl.stats import run_values, spread
+from plasticrl.analysis import paper
+from plasticrl.analysis.stats import run_values, spread
 from plasticrl.report.common import gap, write_csv, write_markdown
 from plasticrl.report.tables import format_number, format_spread, to_markdown
 

@@ -35,9 +35,9 @@ import pandas as pd
 
 from plasticrl.errors import ConfigError
 
-from plasticrl import paper
+from plasticrl.analysis import paper
 from plasticrl.report.common import gap
-from plasticrl.stats import (
+from plasticrl.analysis.stats import (
     _labels,
     _trial_means,
     categorise,
@@ -149,7 +149,7 @@ def generation_labels(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None
 
 def table2_long(online_df: pd.DataFrame, evolution_df: pd.DataFrame | None = None, *, last: int | None = None) -> pd.DataFrame:
     """Table 2 over runs, one row per (task, agent): the median, min and max over runs (seeds) of each
-    run's Table 2 value (:func:`plasticrl.stats.run_values`), beside the paper's.
+    run's Table 2 value (:func:`plasticrl.analysis.stats.run_values`), beside the paper's.
 
     Columns: ``task``, ``agent``, ``label`` (the paper's label; the evolved rule's names the generations
     it actually reached, e.g. "Rule (Gen 30)" for a reduced budget), ``window``, ``runs``, ``median``,
@@ -183,7 +183,7 @@ def rule_vs_sarsa(online_df: pd.DataFrame, *, last: int | None = None, bound: fl
     test trial: independent samples) against SARSA's, the primary test; and the same test on the
     per-episode returns of the last N episodes pooled over trials, the paper's reading of "on these
     last episodes" (correlated samples: optimistic p-values). Effect size: the rank-biserial ``r``
-    (:func:`plasticrl.stats.rank_biserial`, > 0: ours better) of the per-trial means.
+    (:func:`plasticrl.analysis.stats.rank_biserial`, > 0: ours better) of the per-trial means.
 
     Columns: ``task``, ``sarsa``, ``runs``, ``ours`` (median over runs), ``sarsa_value``, ``better`` /
     ``worse`` (runs with p < ``bound`` in that direction), ``effect`` / ``effect_min`` / ``effect_max``,

@@ -62,11 +62,11 @@ from typing import Mapping, NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from plasticrl.envs import Task
-from plasticrl.envs.core import MAX_STATE, env_observe, env_reset, env_step
+from plasticrl.kernels.envs import Task
+from plasticrl.kernels.envs.core import MAX_STATE, env_observe, env_reset, env_step
 from plasticrl.errors import ConfigError, require
-from plasticrl.policy import argmax_tiebreak
-from plasticrl.rng import next_u64, randint, stream_seed
+from plasticrl.kernels.policy import argmax_tiebreak
+from plasticrl.kernels.rng import next_u64, randint, stream_seed
 from plasticrl.sarsa.tiles import tiles_per_action_exact, RNDSEQ, tiles_per_action
 
 MIN_TRACE = 0.01

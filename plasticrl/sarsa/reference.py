@@ -24,7 +24,7 @@ def _mix64(z):
 
 
 class SplitMix64:
-    """The project's SplitMix64 stream (:mod:`plasticrl.rng`) in Python integers."""
+    """The project's SplitMix64 stream (:mod:`plasticrl.kernels.rng`) in Python integers."""
 
     def __init__(self, state):
         self.state = int(state) & _MASK
@@ -182,7 +182,7 @@ def reference_run_trial(task, settings, n_episodes, seed, trial=0, memory=10**6,
     ``max_total_steps`` stops early (for the benchmark)."""
     import numpy as np
 
-    from plasticrl.envs.core import MAX_STATE, env_reset, env_step
+    from plasticrl.kernels.envs.core import MAX_STATE, env_reset, env_step
 
     s = dict(settings)
     agent = ReferenceSarsa(task.n_actions, s["alpha"], s["gamma"], s["lambda_"], s["epsilon"], s["tilings"],

@@ -30,9 +30,9 @@ from numba import njit
 from omegaconf import OmegaConf
 
 from plasticrl.config import compose
-from plasticrl.envs import build_task
-from plasticrl.envs.core import MOUNTAIN_CAR, env_step
-from plasticrl.envs.mountain_car import MAX_POS, MAX_SPEED, MIN_POS, N_ACT, START_V, START_X, VP_PENALTY
+from plasticrl.kernels.envs import build_task
+from plasticrl.kernels.envs.core import MOUNTAIN_CAR, env_step
+from plasticrl.kernels.envs.mountain_car import MAX_POS, MAX_SPEED, MIN_POS, N_ACT, START_V, START_X, VP_PENALTY
 from plasticrl.errors import require
 from plasticrl.sarsa.agent import run_sarsa
 

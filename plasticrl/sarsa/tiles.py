@@ -18,7 +18,7 @@ SplitMix64 seed, so tile indices are identical on every machine and run. Sutton'
 import numpy as np
 from numba import njit
 
-from plasticrl.rng import next_u64
+from plasticrl.kernels.rng import next_u64
 
 RNDSEQ_SIZE = 2048
 HASH_INCREMENT = 449

@@ -1,6 +1,6 @@
 """Published evolved rules: ``zoo:<task>/<reading>/s<seed>`` (the files beside this module, shipped in the wheel).
 
-Each rule is a JSON file written by :func:`plasticrl.io.save_rule` plus its provenance: ``task``, ``reading`` (the
+Each rule is a JSON file written by :func:`plasticrl.runtime.io.save_rule` plus its provenance: ``task``, ``reading`` (the
 uniform ``default`` or a labelled per-task profile), ``protocol`` (the final rule's selection and the CoSyNe scheme),
 ``seed``, ``evolutionary_trial``, ``generation``, ``fitness`` (training), ``test_mean`` (its Table 2 value: the
 mean over the test's trials of the last episodes), ``test_median`` (their median), ``source`` (the run folder, relative
@@ -71,7 +71,7 @@ def metadata(name_or_path: str) -> dict:
 def load_rule(name_or_path: str) -> np.ndarray:
     """A rule's weights from ``zoo:<task>/<reading>/s<seed>`` or a rule file's path, its form read from the file
     (:func:`metadata` gives the rest): ``plasticrl.load_rule("zoo:mountain_car/default/s0")``."""
-    from plasticrl.io import load_rule as load_file
+    from plasticrl.runtime.io import load_rule as load_file
 
     meta = metadata(name_or_path)
     form = int(meta.get("form", 3))
@@ -137,7 +137,7 @@ def publish(runs: Path, into: Path | None = None) -> list[Path]:
     """Every evolved run under ``runs`` (a folder with ``rule_final.json`` beside ``online.parquet``) as a rule file
     ``into/<task>/<reading>[.<select>.<scheme>]/s<seed>.json`` (default: the package's zoo). The run's own test
     gives ``test_mean`` / ``test_median``; rerunning on the same runs writes the same files."""
-    from plasticrl.io import save_rule
+    from plasticrl.runtime.io import save_rule
 
     runs, into = Path(runs).resolve(), Path(into or ZOO_DIR)
     written = []
@@ -150,7 +150,7 @@ def publish(runs: Path, into: Path | None = None) -> list[Path]:
         rows = online[online["agent"].astype(str) == "rule_final"]
         if rows.empty:
             continue
-        from plasticrl import paper
+        from plasticrl.analysis import paper
 
         last = paper.last_episodes(str(body["task"]))
         per_trial = rows[rows["episode"] >= rows["episode"].max() + 1 - last].groupby("trial")["return"].mean()

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from plasticrl.stats import per_trial_means
+from plasticrl.analysis.stats import per_trial_means
 
 ROOT = Path(__file__).resolve().parents[3] / "outputs" / "experiments" / "fitness_mode"
 rows = []

@@ -2,7 +2,7 @@
 
 A cell's trials are independent (trial k's optimiser draws from ``[seed, k]``, its fitness episodes from
 ``(seed, trial, calls)``), so one trial can be checked without the trials before it. Built from the training job's
-own pieces (``plasticrl.agents.evolve``). Usage, from a checkout (``PYTHONPATH=<checkout>`` for another commit's code):
+own pieces (``plasticrl.jobs.evolve``). Usage, from a checkout (``PYTHONPATH=<checkout>`` for another commit's code):
 
     python docs/results/study/one_trial.py TASK READING SEED TRIAL
 """
@@ -12,10 +12,10 @@ import time
 
 import numpy as np
 
-from plasticrl.agents.common import make_simulator, rule_settings
-from plasticrl.agents.evolve import Fitness, make_backend, make_optimizer
+from plasticrl.jobs.common import make_simulator, rule_settings
+from plasticrl.jobs.evolve import Fitness, make_backend, make_optimizer
 from plasticrl.config import compose, config_int
-from plasticrl.envs import build_task
+from plasticrl.kernels.envs import build_task
 
 task_name, reading, seed, k = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 cfg = compose(["+experiment=study", f"task={task_name}", f"+reading={reading}", f"seed={seed}", "threads=1"])

@@ -48,7 +48,7 @@ def _times(times_dir: Path | None, task: str, reading: str) -> dict:
 def summarise(run: Path, task: str, reading: str, times_dir: Path | None) -> dict:
     from omegaconf import OmegaConf
 
-    from plasticrl.paper import TABLE2
+    from plasticrl.analysis.paper import TABLE2
 
     cfg = OmegaConf.load(run / ".hydra" / "config.yaml")
     last = int(min(cfg.evaluation.last, cfg.evaluation.episodes))

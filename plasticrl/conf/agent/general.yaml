@@ -1,6 +1,6 @@
 # @package _global_
-# One rule for several tasks (plasticrl.agents.general): one CoSyNe population whose fitness is the mean over
-# general.tasks of each task's normalised Section 3.5 fitness (plasticrl.normalise), then the best rules of
+# One rule for several tasks (plasticrl.jobs.general): one CoSyNe population whose fitness is the mean over
+# general.tasks of each task's normalised Section 3.5 fitness (plasticrl.analysis.scale), then the best rules of
 # generation 0 and of the run tested on every task (Section 3.4). general.holdout leaves one task out of training.
 agent:
   name: general

@@ -1,6 +1,6 @@
 # @package _global_
-# The transfer matrix (plasticrl.agents.transfer): every task-specific rule tested on every task (Section 3.4's
-# testing phase), on one scale (plasticrl.normalise: 0 = Table 2's Gen 0 level, 1 = the task's best known level).
+# The transfer matrix (plasticrl.jobs.transfer): every task-specific rule tested on every task (Section 3.4's
+# testing phase), on one scale (plasticrl.analysis.scale: 0 = Table 2's Gen 0 level, 1 = the task's best known level).
 agent:
   name: transfer
 evaluation:                  # null: each test task's own Section 3.4 length (1000 / last 200; NS 3000 / last 500)

@@ -16,7 +16,7 @@ $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
 #
 # A machine lasts about one session, so the run's state travels with the repository while it is unfinished:
 #   save (at a session's end):  I=docs/results/reproduce/paper/inflight; rm -rf $I && cp -r outputs/reproduce/paper $I &&
-#                               find $I -name plasticrl.lock -delete
+#                               find $I -name plasticrl.runtime.lock -delete
 #   restore (on a new machine): mkdir -p outputs/reproduce/paper && cp -rn docs/results/reproduce/paper/inflight/. outputs/reproduce/paper/
 # then the command above. The state is checkpoints (numbers and JSON), the finished parts' parquet tables and rule
 # files, and each task's .hydra config: nothing that executes. When the run ends, inflight/ is removed and the

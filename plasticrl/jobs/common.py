@@ -1,0 +1,293 @@
+"""What every agent shares: the job and its result, the testing phase of Section 3.4, summary lines."""
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from plasticrl.config import config_int
+from plasticrl.kernels.envs import Task
+from plasticrl.errors import ConfigError, as_number
+from plasticrl.runtime.io import online_frame, read_table, write_parquet, write_text
+from plasticrl.analysis.paper import TABLE2
+from plasticrl.runtime.progress import Progress
+from plasticrl.kernels.rule import RuleSettings
+from plasticrl.engine.simulate import DEFAULT_KERNEL, DEFAULT_MATH, Simulator
+from plasticrl.analysis.stats import per_trial_means
+
+
+@dataclass
+class Result:
+    """What a job leaves: the lines to print, and the tables and rules it wrote (also on disk)."""
+
+    run_dir: Path
+    lines: list[str] = field(default_factory=list)
+    online: pd.DataFrame | None = None
+    evolution: pd.DataFrame | None = None
+    rules: dict[str, np.ndarray] = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)  # e.g. train_s, kernel_s (evolve)
+
+
+@dataclass
+class Job:
+    """A validated job: ``run(run_dir)`` does the work and returns its :class:`Result`."""
+
+    agent: str
+    task: Task
+    run: Callable[[Path], Result]
+
+
+def _flag(value, key: str) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(key, f"must be true or false, got {value!r}")
+    return value
+
+
+def rule_settings(cfg: DictConfig) -> RuleSettings:
+    """``cfg.rule`` and ``cfg.policy`` as :class:`RuleSettings` (validated, errors naming the key)."""
+    r, p = cfg.rule, cfg.policy
+    return RuleSettings(
+        form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
+        argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
+        reset_policy_state=_flag(p.reset_state, "policy.reset_state"), init_weight=as_number(p.init_weight, "policy.init_weight"),
+        output=str(p.output),
+        update=str(r.get("update", "async")),  # an own rule config without the key: the paper's async update
+        modulation=str(r.get("modulation", "none")), normalise=str(r.get("normalise", "none")),
+    )
+
+
+@dataclass
+class TestSpec:
+    """The testing phase of Section 3.4: ``trials`` RL trials of ``episodes`` episodes."""
+
+    __test__ = False  # not a pytest class
+
+    trials: int
+    episodes: int
+    last: int
+    seed: int
+    progress: bool
+    run: str = ""  # the run's id (run_id), written into every row
+
+
+#: Keys that never change a run's numbers (display, parallelism, where results go): left out of run_id.
+NOT_SHAPING = ("hydra", "threads", "ray")
+NOT_SHAPING_EVALUATION = ("progress", "backend", "memo")  # and "kernel" unless lanes_fast, "math" unless portable
+
+
+#: Per agent, the config nodes that shape its numbers; the others (the baseline's settings for an evolve run,
+#: the reproduction's parts and profile, ...) cannot, so editing them leaves finished runs' ids alone.
+#: Agents not listed (reproduce, transfer, general): every node but :data:`NOT_SHAPING`.
+SHAPING_NODES = {
+    "evolve": ("agent", "task", "optimizer", "rule", "policy", "evolution", "evaluation", "seed", "observability"),
+    "rule": ("agent", "task", "rule", "policy", "evaluation", "seed", "observability"),
+    "sarsa": ("agent", "task", "sarsa", "evaluation", "seed", "observability"),
+}
+
+
+def drop_unset_target(body: dict) -> dict:
+    """Leave out of an id what changes no number by itself: ``evolution.target`` while it is null (a run without a
+    target is the run it was before the key existed, so its id and checkpoint stay valid), ``task.max_return``
+    (it reaches the numbers only as the target's default, which the id holds resolved), ``evolution.select`` and
+    ``evolution.validation`` under ``select=best_ever`` (validation is then not run), and ``optimizer.scheme`` and
+    ``optimizer.stagnation`` under ``scheme=jmlr`` (the stagnation rule is the released scheme's): runs from
+    before those keys keep their ids and checkpoints."""
+    evo, task, opt = body.get("evolution"), body.get("task"), body.get("optimizer")
+    if isinstance(evo, dict) and evo.get("target", 0) is None:
+        evo.pop("target")
+    if isinstance(evo, dict) and evo.get("select", "best_ever") == "best_ever":
+        evo.pop("select", None)
+        evo.pop("validation", None)
+    if isinstance(opt, dict) and opt.get("scheme", "jmlr") == "jmlr":
+        opt.pop("scheme", None)
+        opt.pop("stagnation", None)
+    if isinstance(task, dict):
+        task.pop("max_return", None)
+    return body
+
+
+def run_id(cfg: DictConfig) -> str:
+    """A short id of everything that shapes a run's numbers (the resolved config less display and
+    parallelism settings, and less the nodes the agent does not read: :data:`SHAPING_NODES`): two runs
+    with the same id give the same tables."""
+    return hashlib.sha256(json.dumps(shaping_body(cfg), sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def shaping_body(cfg: DictConfig, keep: tuple[str, ...] | None = None) -> dict:
+    """The resolved config that :func:`run_id` digests: the nodes ``keep`` (default: the agent's
+    :data:`SHAPING_NODES`, or every node), less display and parallelism settings."""
+    body = OmegaConf.to_container(cfg, resolve=True)
+    keep = keep or SHAPING_NODES.get(str(OmegaConf.select(cfg, "agent.name")))
+    if keep is not None:
+        body = {k: v for k, v in body.items() if k in keep}
+    for key in NOT_SHAPING:
+        body.pop(key, None)
+    for key in NOT_SHAPING_EVALUATION:
+        body.get("evaluation", {}).pop(key, None)
+    drop_unset_target(body)
+    if body.get("evaluation", {}).get("kernel") != "lanes_fast":
+        body.get("evaluation", {}).pop("kernel", None)
+    if body.get("evaluation", {}).get("math") == DEFAULT_MATH:  # the ids of runs from before the key stay as they were
+        body["evaluation"].pop("math")
+    return body
+
+
+def test_spec(cfg: DictConfig) -> TestSpec:
+    trials = config_int(cfg, "evaluation.trials")
+    episodes = config_int(cfg, "evaluation.episodes")
+    last = config_int(cfg, "evaluation.last")
+    seed = config_int(cfg, "seed", 0)
+    progress = _flag(cfg.evaluation.progress, "evaluation.progress")
+    return TestSpec(trials, episodes, min(last, episodes), seed, progress, run_id(cfg))
+
+
+test_spec.__test__ = False
+
+
+def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None) -> Simulator:
+    """The simulator of a job: ``cfg``'s rule and reading on ``task``, branch memoisation per
+    ``evaluation.memo``, the trial kernel per ``evaluation.kernel``; on a gymnasium task (``task=gym``) the
+    :class:`~plasticrl.gym.task.GymSimulator` (neither key is read there)."""
+    if getattr(task, "family", None) == "gym":
+        from plasticrl.gym.task import GymSimulator
+
+        return GymSimulator(task, rule or rule_settings(cfg))
+    memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
+    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)),
+                     math=str(OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH)))
+
+
+def task_fingerprint(task) -> str:
+    """A digest of the task the kernels simulate: its family, physics per level, schedule, step cap, observed
+    variables and their scaling, action count and reward scale (for a gymnasium task: its id, arguments,
+    observation, actions, caps and reward scale). Kept in the checkpoint, so that training made on another task
+    is refused even where the config is the same: a job whose code built the task otherwise (session 13's
+    per-task profile ran cart pole with 2 actions under a config that says 3, and its resumed checkpoints and
+    finished cells were taken as this run's)."""
+    from plasticrl.kernels.envs.family import FamilyHandle
+
+    if hasattr(task, "params"):  # our task families: exactly what the trial kernels read
+        p = task.params
+        family = p.family.name if isinstance(p.family, FamilyHandle) else int(p.family)
+        head = [family, int(p.block), int(p.max_steps), int(p.n_actions), float(p.reward_scale)]
+        arrays = (p.levels, p.obs_idx, p.obs_center, p.obs_half)
+    else:  # plasticrl.gym.task.GymTask
+        head = [str(task.id), repr(task.kwargs), int(task.n_actions), int(task.action_start), task.max_steps,
+                float(task.reward_scale), bool(task.learn_on_truncation)]
+        arrays = (task.obs_idx, task.obs_center, task.obs_half)
+    h = hashlib.sha256(json.dumps([str(task.name), int(task.n_synapses), *head]).encode())
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()[:16]
+
+
+#: The file in a test phase's scratch folder that names the settings its chunks of one agent were made with.
+CHUNKS_KEY = "{label}_chunks.json"
+
+
+def _claim_scratch(scratch: Path, label: str, key: list) -> None:
+    """Make ``scratch`` hold chunks of ``label`` made with these settings only: chunks made with others are
+    refused (one line), never mixed in. Chunks from before the key file are taken as they are."""
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = scratch / CHUNKS_KEY.format(label=label)
+    if path.exists():
+        try:
+            recorded = json.loads(path.read_text()).get("key")
+        except (ValueError, AttributeError, OSError):
+            recorded = None
+        if recorded != digest:
+            raise ConfigError("hydra.run.dir", f"{scratch} holds test chunks made with other settings (or an unreadable "
+                                               f"{path.name}); remove that folder to test again from the start")
+        return
+    write_text(path, json.dumps({"key": digest}) + "\n")  # atomically; makes the folder
+
+
+def run_in_chunks(label: str, task, spec: "TestSpec", chunk: int, trials: Callable, scratch: Path | None = None,
+                  key: list | None = None) -> pd.DataFrame:
+    """The online table of ``spec.trials`` trials, ``trials(start, n) -> (returns[n, E], steps[n, E])``
+    called on chunks of ``chunk`` trials, with progress. ``trials`` must make trial ``k`` the same whatever
+    the chunk (its own random stream). With ``scratch``, each finished chunk is saved there and a rerun
+    starts after the chunks it finds; ``key`` (the settings the numbers depend on) is recorded beside them
+    and a folder made with another key is refused."""
+    if scratch is not None:
+        # trial k's numbers depend on these, not on the number of trials or the chunking (a chunk's file names its trials)
+        _claim_scratch(scratch, label, [label, task_fingerprint(task), int(spec.episodes), int(spec.seed), *(key or [])])
+    frames = []
+    prog = Progress(f"testing {label} on {task.name}: trials", spec.trials, spec.progress)
+    for start in range(0, spec.trials, chunk):
+        n = min(chunk, spec.trials - start)
+        saved = scratch / f"{label}_trials_{start}_{n}.parquet" if scratch is not None else None
+        if saved is not None and saved.exists():
+            frames.append(read_table(saved))
+            continue
+        returns, steps = trials(start, n)
+        frames.append(online_frame(label, task.name, returns, steps, first_trial=start, seed=spec.seed, run=spec.run))
+        if saved is not None:
+            write_parquet(frames[-1], saved)
+        prog.update(start + n)
+    df = pd.concat(frames, ignore_index=True)
+    for col in ("agent", "task", "run"):
+        df[col] = df[col].astype("category")
+    return df
+
+
+def run_test_phase(sim: Simulator, weights: np.ndarray, spec: TestSpec, label: str, chunk: int | None = None,
+                   scratch: Path | None = None) -> pd.DataFrame:
+    """Test one rule for ``spec.trials`` trials, in chunks of trials so that progress can be shown.
+
+    Trial ``k`` always draws from stream ``k`` of ``spec.seed``: chunking changes nothing. With
+    ``scratch``, each finished chunk is saved there and a rerun starts after the chunks it finds (long
+    cart-pole tests resume too); the caller removes ``scratch`` once the whole table is written. With
+    branch memoisation (``sim.memo``) the default chunk is every trial: a branch is simulated once per
+    chunk, so one chunk does the least work.
+    """
+    import numba
+
+    chunk = chunk or (spec.trials if sim.memo else max(1, numba.get_num_threads()))
+    w = np.asarray(weights, dtype=np.float64)[None, :]
+    key = [repr(sim.rule), str(getattr(sim, "math", "")), hashlib.sha256(w.tobytes()).hexdigest()]  # beside the task's
+
+    def trials(start, n):
+        ro = sim.run(w, n, spec.episodes, spec.seed, first_trial=start)
+        return ro.returns[0], ro.steps[0]
+
+    return run_in_chunks(label, sim.task, spec, chunk, trials, scratch, key)
+
+
+run_test_phase.__test__ = False
+
+
+def branch_summary(df: pd.DataFrame, last: int) -> str:
+    """The tested rule's distinct tie-break branches (trials with identical rows) and each one's mean
+    return over the last ``last`` episodes: ``3 branches: -67.0 / -67.0 / -113.3, 1/3 each``."""
+    groups: dict[bytes, list] = {}
+    for trial, rows in df.sort_values(["trial", "episode"]).groupby("trial", sort=True):
+        key = rows["return"].to_numpy().tobytes() + rows["steps"].to_numpy().tobytes()
+        groups.setdefault(key, []).append(float(rows["return"].to_numpy()[-last:].mean()))
+    n = sum(len(g) for g in groups.values())
+    order = sorted(groups.values(), key=lambda g: (-len(g), -g[0]))
+    means = " / ".join(f"{g[0]:.1f}" for g in order)
+    if len(order) == 1:
+        return f"1 branch: {means}"
+    shares = {len(g) for g in order}
+    share = f"1/{len(order)} each" if len(shares) == 1 else ", ".join(f"{len(g)}/{n}" for g in order)
+    return f"{len(order)} branches: {means}, {share}"
+
+
+def summary_line(df: pd.DataFrame, task: str, agent: str, last: int, paper_column: str | None) -> str:
+    """``<agent> on <task>: mean return over the last N episodes = ...`` with Table 2's value and the
+    rule's branches beside it."""
+    ours = float(per_trial_means(df, last)["mean_return"].mean())
+    line = f"{agent} on {task}: mean return over the last {last} episodes = {ours:.1f}"
+    if paper_column:
+        paper = TABLE2.get(task, {}).get(paper_column)
+        if paper is not None:
+            line += f"   (paper, Table 2 {paper_column}: {paper:g})"
+    if not agent.startswith("sarsa"):
+        line += f"   [{branch_summary(df, last)}]"
+    return line

@@ -1,0 +1,1 @@
+"""The independent plain-Python reference the tests hold the kernels to (reference)."""

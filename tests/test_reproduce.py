@@ -67,7 +67,7 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
     assert "| Rule (best), per-task profile" in text and "Acrobot: `+reading=bias_first`" in text
     # table2.csv: one row per cell, its reading and budget as the runs' configs and tables say
     csv = pd.read_csv(sweep / "table2.csv").set_index(["task", "agent"])
-    assert list(csv.columns) == ["reading", "budget", "seeds", "median", "min", "max", "paper"]
+    assert list(csv.columns) == ["reading", "budget", "seeds", "median", "min", "max", "paper", "fitness_window", "first_50"]
     assert csv.loc[("acrobot", "rule_final"), ["reading", "budget", "seeds"]].tolist() == ["default", "1 x 2, cap 200", 3]
     assert csv.loc[("acrobot", "rule_profile"), "reading"] == "bias_first"
     assert csv.loc[("acrobot", "sarsa_full"), ["reading", "budget"]].tolist() == ["-", "cap 200"]
@@ -82,6 +82,8 @@ def test_quick_pipeline_wiring_tiny(tmp_path, cli_env):
         o = o[o["agent"] == "rule_final"].sort_values(["trial", "episode"])
         mine = o.groupby("trial")["return"].apply(lambda r: r.tail(paper.last_episodes("acrobot")).mean()).mean()
         assert final.loc[s, "value"] == pytest.approx(mine, rel=1e-12)
+        first = o[o["episode"] < 50].groupby("trial")["return"].mean().mean()
+        assert final.loc[s, "first_50"] == pytest.approx(first, rel=1e-12)
     assert final["value"].median() == pytest.approx(csv.loc[("acrobot", "rule_final"), "median"], rel=1e-12)
     assert set(seeds.loc[seeds["agent"] == "rule_profile", "reading"]) == {"bias_first"}
     # each part's wall time: parts.csv per task, summed into cost.csv and the report's cost section

@@ -8,17 +8,56 @@ import textwrap
 from plasticrl import kernel_cache_dir
 
 
-def test_cache_dir_changes_with_any_source_file(tmp_path):
+def test_cache_dir_changes_with_any_kernel_source_and_with_nothing_else(tmp_path):
     pkg = tmp_path / "pkg"
-    (pkg / "envs").mkdir(parents=True)
-    (pkg / "simulate.py").write_text("def kernel(): pass\n")
-    (pkg / "envs" / "acrobot.py").write_text("G = 9.8\n")
+    (pkg / "kernels" / "envs").mkdir(parents=True)
+    (pkg / "engine").mkdir()
+    (pkg / "jobs").mkdir()
+    (pkg / "engine" / "simulate.py").write_text("def kernel(): pass\n")
+    (pkg / "kernels" / "envs" / "acrobot.py").write_text("G = 9.8\n")
+    (pkg / "jobs" / "evolve.py").write_text("X = 1\n")
     first = kernel_cache_dir(pkg)
     assert kernel_cache_dir(pkg) == first  # deterministic
-    (pkg / "envs" / "acrobot.py").write_text("G = 9.81\n")  # only the inlined module changes
+    (pkg / "kernels" / "envs" / "acrobot.py").write_text("G = 9.81\n")  # only the inlined module changes
     assert kernel_cache_dir(pkg) != first
-    (pkg / "envs" / "acrobot.py").write_text("G = 9.8\n")
+    (pkg / "kernels" / "envs" / "acrobot.py").write_text("G = 9.8\n")
     assert kernel_cache_dir(pkg) == first
+    (pkg / "jobs" / "evolve.py").write_text("X = 2\n")  # a job, not a kernel: the compiled kernels stay
+    (pkg / "cli.py").write_text("\n")
+    assert kernel_cache_dir(pkg) == first
+
+
+def test_every_jitted_function_lives_in_the_kernel_sources_and_they_import_nothing_else():
+    """The cache key covers what a kernel is compiled from: each module with an ``@njit`` is a kernel source, and a
+    kernel source imports from the package only other kernel sources (deferred imports included)."""
+    import ast
+    from pathlib import Path
+
+    from plasticrl.runtime.kernel_cache import PACKAGE_DIR, kernel_files
+
+    keyed = set(kernel_files(PACKAGE_DIR))
+    found = set()
+    for path in PACKAGE_DIR.rglob("*.py"):
+        tree = ast.parse(path.read_text())
+        jitted = any(isinstance(d, (ast.Name, ast.Attribute, ast.Call)) and "njit" in ast.unparse(d)
+                     for node in ast.walk(tree) if isinstance(node, ast.FunctionDef) for d in node.decorator_list)
+        if jitted:
+            found.add(path.relative_to(PACKAGE_DIR).as_posix())
+            assert path in keyed, path
+    assert {"kernels/rng.py", "kernels/policy.py", "engine/simulate.py", "sarsa/tiles.py"} <= found
+    names = {".".join(p.relative_to(PACKAGE_DIR.parent).with_suffix("").parts).removesuffix(".__init__"): p
+             for p in PACKAGE_DIR.rglob("*.py")}
+    for path in keyed:
+        for node in ast.walk(ast.parse(path.read_text())):
+            # plasticrl.config gives Python code its compose() (a task built from its YAML): no kernel calls it
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("plasticrl") and \
+                    not (node.module == "plasticrl.config" and [a.name for a in node.names] == ["compose"]):
+                mod = node.module
+                while mod not in names and "." in mod:
+                    mod = mod.rpartition(".")[0]
+                target = names.get(mod)
+                assert target is None or target in keyed or target.name == "__init__.py" and target.parent == PACKAGE_DIR, \
+                    f"{path.relative_to(PACKAGE_DIR)} imports {node.module}"
 
 
 PROBE = textwrap.dedent('''

@@ -3,8 +3,9 @@
 numba invalidates a cached kernel only when *its own* file changes, but our kernels inline functions
 from other modules (the population kernel compiles in every task's ``step``). After an edit or a
 ``git pull`` that touches only ``envs/acrobot.py``, numba's in-tree cache would silently serve the old
-dynamics. So plasticrl's kernels are cached under a folder keyed on a hash of every source file of the
-package (:func:`kernel_cache_dir`).
+dynamics. So plasticrl's kernels are cached under a folder keyed on a hash of the kernel sources
+(:data:`KERNEL_SOURCES`: the rooms whose modules define or inline jitted code, and ``errors.py``), not of the whole package: an edit to a job, the report or the CLI keeps every compiled
+kernel (:func:`kernel_cache_dir`; ``tests/test_cache.py`` checks that every jitted function lives there).
 
 Scope. numba has no per-function cache setting; it asks a list of *locator* classes, in order, where
 each cached function goes. :func:`install` puts one locator in front of that list which answers only
@@ -24,17 +25,30 @@ from pathlib import Path
 PACKAGE_DIR = Path(__file__).resolve().parent.parent  # the package (plasticrl/), not runtime/
 
 
+#: What the compiled kernels are made of: these folders and files of the package (relative to it).
+KERNEL_SOURCES = ("kernels", "engine", "gym", "sarsa", "errors.py")
+
+
+def kernel_files(root: Path) -> list[Path]:
+    """The kernel sources under a package folder ``root``, sorted."""
+    files = []
+    for name in KERNEL_SOURCES:
+        p = root / name
+        files += sorted(p.rglob("*.py")) if p.is_dir() else ([p] if p.is_file() else [])
+    return sorted(files)
+
+
 @lru_cache(maxsize=None)
 def _source_digest(root: Path) -> str:
     digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
+    for path in kernel_files(root):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
 def kernel_cache_dir(package_dir: Path | None = None) -> Path:
-    """The cache folder of this version of the package's source: ``$XDG_CACHE_HOME/plasticrl/numba/<hash>``."""
+    """The cache folder of this version of the kernel sources: ``$XDG_CACHE_HOME/plasticrl/numba/<hash>``."""
     root = PACKAGE_DIR if package_dir is None else Path(package_dir).resolve()
     digest = _source_digest(root) if package_dir is None else _source_digest.__wrapped__(root)
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "plasticrl" / "numba"

@@ -31,7 +31,6 @@ def test_every_jitted_function_lives_in_the_kernel_sources_and_they_import_nothi
     """The cache key covers what a kernel is compiled from: each module with an ``@njit`` is a kernel source, and a
     kernel source imports from the package only other kernel sources (deferred imports included)."""
     import ast
-    from pathlib import Path
 
     from plasticrl.runtime.kernel_cache import PACKAGE_DIR, kernel_files
 

@@ -170,18 +170,9 @@ def one_point_crossover(
     """Children (k, n) of parent rows ``p1[k], p2[k]``: one cut per segment, head from ``p1``, tail from ``p2``.
 
     The cut inside a segment of length ``L >= 2`` is uniform in ``1 .. L-1``; a length-1 segment comes from
-    ``p1``. Draws one ``integers`` call per segment of length >= 2.
+    ``p1``. Draws one ``integers`` call per segment of length >= 2 (the first child of :func:`one_point_pairs`).
     """
-    child = p1.copy()
-    start = 0
-    for L in segments:
-        if L >= 2:
-            cut = rng.integers(1, L, size=p1.shape[0])
-            tail = np.arange(L)[None, :] >= cut[:, None]
-            seg = slice(start, start + L)
-            child[:, seg] = np.where(tail, p2[:, seg], p1[:, seg])
-        start += L
-    return child
+    return one_point_pairs(p1, p2, segments, rng)[0]
 
 
 def one_point_pairs(

@@ -97,7 +97,9 @@ def test_the_mountain_car_default_seed_0_rule_reproduces_its_table2_seeds_value(
     seeds = pd.read_csv(ROOT / "docs" / "results" / "reproduce" / "paper" / "table2_seeds.csv")
     want = seeds[(seeds["task"] == "mountain_car") & (seeds["agent"] == "rule_final") & (seeds["reading"] == "default")
                  & (seeds["seed"] == 0)]["value"].item()
-    df = plasticrl.test_rule(plasticrl.load_rule(name), "mountain_car", trials=30, episodes=1000)
-    got = df[df["episode"] >= 800].groupby("trial")["return"].mean().mean()
+    from plasticrl.analysis.stats import run_values
+
+    df = plasticrl.test_rule(plasticrl.load_rule(name), "mountain_car", trials=30, episodes=1000, progress=False)
+    got = run_values(df)["value"].item()  # Table 2's value, as table2_seeds.csv computes it
     assert got == want
     assert zoo.metadata(name)["test_mean"] == want

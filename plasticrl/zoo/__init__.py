@@ -150,17 +150,17 @@ def publish(runs: Path, into: Path | None = None) -> list[Path]:
         rows = online[online["agent"].astype(str) == "rule_final"]
         if rows.empty:
             continue
-        from plasticrl.analysis import paper
+        from plasticrl.analysis.stats import per_trial_means, run_values
 
-        last = paper.last_episodes(str(body["task"]))
-        per_trial = rows[rows["episode"] >= rows["episode"].max() + 1 - last].groupby("trial")["return"].mean()
+        per_trial = per_trial_means(rows)["mean_return"]  # Table 2's window, as table2_seeds.csv computes it
+        test_mean = float(run_values(rows)["value"].iloc[0])
         select = str(body.get("selection", "best_ever"))
         scheme = str(body.get("scheme") or _config_value(run, runs, ("optimizer", "scheme")) or "jmlr")
         protocol = f"{select}, {scheme}"
         reading = _reading(run)
         label = reading if protocol == DEFAULT_PROTOCOL else f"{reading}.{select}.{scheme}"
         meta = {k: v for k, v in body.items() if k not in ("form", "window", "weights", "names")}
-        meta.update(reading=reading, protocol=protocol, test_mean=float(per_trial.mean()),
+        meta.update(reading=reading, protocol=protocol, test_mean=test_mean,
                     test_median=float(per_trial.median()), test_trials=int(per_trial.size),
                     source=run.relative_to(runs).as_posix() or ".", command=_command(run, runs))
         n_syn = len(body["weights"]) // 5 if int(body["form"]) == 5 else None

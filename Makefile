@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 CLI    := $(VENV)/bin/plasticrl
 STAMP  := $(VENV)/.installed
 
-.PHONY: install lint run test test-slow rules bench reproduce reproduce-quick study report clean
+.PHONY: install lint run test test-slow rules bench-quick bench reproduce reproduce-quick study report clean
 
 install: $(STAMP)
 
@@ -32,6 +32,11 @@ test-slow: install
 
 bench: install
 	$(PY) benchmarks/run.py
+
+# A smoke run of the bench's cheap sections with short timings (.ci/run runs it after the tests, so the bench
+# cannot rot); the lanes, paths, sync and abcd sections compile kernels of their own and run in make bench only.
+bench-quick: install
+	$(PY) benchmarks/run.py --quick --sections trial population memo sarsa evolution gym --json outputs/bench/bench_quick.json
 
 # The paper's tables and figures, with our numbers beside the paper's: outputs/reproduce/<budget>/report.md.
 # Rerunning either continues where it stopped.

@@ -398,3 +398,16 @@ def test_horizon_values_read_the_fitness_window_and_the_first_50_episodes_by_han
     seeds = table2_seeds(df)
     assert list(seeds.columns[-2:]) == ["fitness_window", "first_50"]
     assert seeds.set_index("task").loc["acrobot", "value"] == pytest.approx(((-a[-200:]).mean() * -1 + -5.0) / 2)
+
+
+def test_the_report_shows_each_evolved_rules_horizon(tmp_path):
+    from plasticrl.report.report import horizon_table
+
+    a = np.r_[np.full(7, -300.0), np.full(3, -104.0), np.full(990, -180.0)]  # holds the window, then drifts
+    df = online([("rule_final", "mountain_car", 0, a), ("rule_final", "mountain_car", 1, a),
+                 ("sarsa_full", "mountain_car", 0, np.full(1000, -110.0))])
+    t = horizon_table(df)
+    assert list(t["agent"]) == ["Rule (Gen 100)"]  # SARSA is not an evolved rule
+    row = t.iloc[0]
+    assert row["fitness window"] == "-104.0" and row["last"] == "-180.0"
+    assert row["first 50"] == f"{(7 * -300 + 3 * -104 + 40 * -180) / 50:.1f}"

@@ -285,6 +285,13 @@ def write_report(
               f"relative gap of the median (`runs` per cell, {n_runs} at most). The evolved rule's label "
               "names the generations it actually ran (the paper's is Gen 100).", "",
               to_markdown(_table2_display(long))]
+    horizon = horizon_table(online_df)
+    if not horizon.empty:
+        lines += ["### The horizon: the test curve's first episodes, the fitness's window and the last episodes", "",
+                  "The evolved rules' test over its first 50 episodes, over the episodes Section 3.5's fitness scores "
+                  "(8-10 of 10; all 350 on the NS task) and over Table 2's last episodes (median over runs). A rule "
+                  "chosen on the fitness's window may hold it there and drift after it.", "",
+                  to_markdown(horizon)]
     if "reading" in online_df.columns:
         prof = online_df.dropna(subset=["reading"]).astype({"task": str, "reading": str}).groupby("task")["reading"].first()
         if len(prof):
@@ -465,6 +472,28 @@ def horizon_values(online_df: pd.DataFrame) -> pd.DataFrame:
             row[name] = float(sel.groupby("trial")["return"].mean().mean()) if len(sel) else float("nan")
         out.append(row)
     return pd.DataFrame(out, columns=[*keys, "fitness_window", "first_50"])
+
+
+def horizon_table(online_df: pd.DataFrame) -> pd.DataFrame:
+    """Per task and evolved agent: the median over runs of :func:`horizon_values`' ``first_50`` and ``fitness_window``
+    and of the Table 2 value (``last``), with the runs counted."""
+    evolved = online_df[online_df["agent"].astype(str).isin(EVOLVED_AGENTS)]
+    if evolved.empty:
+        return pd.DataFrame()
+    h = horizon_values(evolved)
+    v = run_values(evolved).astype({"task": str, "agent": str})
+    keys = [c for c in ("task", "agent", *RUN_COLUMNS) if c in h.columns and c in v.columns]
+    both = h.merge(v, on=keys)
+    rank = {t: i for i, t in enumerate(paper.TASKS)}
+    arank = {a: i for i, a in enumerate(EVOLVED_AGENTS)}
+    rows = []
+    for (task, agent), g in sorted(both.groupby(["task", "agent"]), key=lambda kv: (rank.get(kv[0][0], 99), kv[0][0],
+                                                                                   arank.get(kv[0][1], 99))):
+        rows.append({"task": paper.task_label(task), "agent": paper.agent_label(agent), "runs": len(g),
+                     "first 50": format_number(g["first_50"].median()),
+                     "fitness window": format_number(g["fitness_window"].median()),
+                     "last": format_number(g["value"].median())})
+    return pd.DataFrame(rows)
 
 
 def table2_csv(long: pd.DataFrame, online_df: pd.DataFrame, budgets: Mapping[str, Mapping]) -> pd.DataFrame:

@@ -227,3 +227,25 @@ def test_best_ever_ignores_the_validation_keys_and_keeps_its_run_id():
     assert run_id(base) == run_id(other) and evolution.config_hash(base) == evolution.config_hash(other)
     assert run_id(base) != run_id(compose_cfg("task=mountain_car", "evolution.select=validated"))
     assert run_id(base) != run_id(compose_cfg("task=mountain_car", "optimizer.scheme=cosyne11"))
+
+
+def test_validated_selection_gives_the_same_tables_whatever_the_threads_or_the_memo(tmp_path):
+    import numba
+
+    runs = []
+    for threads, memo in ((1, "true"), (2, "false")):
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            cfg = compose_cfg(*VALIDATED, "optimizer.scheme=cosyne11", f"evaluation.memo={memo}")
+            out = tmp_path / f"t{threads}"
+            prepare(cfg.copy()).run(out)
+            runs.append(out)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    a, b = _tables(runs[0]), _tables(runs[1])
+    assert len(a) == 4  # evolution, online, rule_final.json, validation
+    for x, y in zip(a, b):
+        if isinstance(x, pd.DataFrame):
+            pd.testing.assert_frame_equal(x.drop(columns=["run"], errors="ignore"), y.drop(columns=["run"], errors="ignore"))
+        else:
+            assert x == y

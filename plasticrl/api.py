@@ -15,7 +15,6 @@ such as ``rule="eq2"`` too). Bad settings raise :class:`plasticrl.errors.ConfigE
 Fitness is maximised everywhere.
 """
 
-import hashlib
 import tempfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -24,7 +23,8 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig
 
-from plasticrl.jobs.common import Result, TestSpec, make_simulator, rule_settings, run_id, run_test_phase
+from plasticrl.jobs.common import Result, TestSpec, make_simulator, rule_settings, run_test_phase
+from plasticrl.jobs.identity import digest_text, run_id
 from plasticrl.config import compose
 from plasticrl.kernels.envs import Task, build_task
 from plasticrl.jobs.experiment import prepare, set_threads
@@ -139,7 +139,7 @@ def test_rule(weights, task: str, trials: int = 30, episodes: int = 1000, seed: 
     else:
         w = np.asarray(weights, dtype=np.float64)
     cfg.seed, cfg.evaluation.trials, cfg.evaluation.episodes = int(seed), int(trials), int(episodes)
-    run = hashlib.sha256((run_id(cfg) + w.tobytes().hex()).encode()).hexdigest()[:12]  # the config and the weights
+    run = digest_text(run_id(cfg) + w.tobytes().hex(), 12)  # the config and the weights
     spec = TestSpec(int(trials), int(episodes), min(int(last or cfg.evaluation.last), int(episodes)), int(seed), bool(progress), run)
     return run_test_phase(make_simulator(cfg, tk, rule), w, spec, label)
 

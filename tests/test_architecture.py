@@ -145,7 +145,7 @@ def test_the_engine_imports_no_plotting_library():
 
 def test_run_id_follows_what_shapes_the_agent():
     """An evolve run's id ignores the baseline's and the reproduction's settings, not its own."""
-    from plasticrl.jobs.common import run_id
+    from plasticrl.jobs.identity import run_id
     from plasticrl.config import compose
 
     base = run_id(compose(["task=mountain_car"]))
@@ -154,7 +154,7 @@ def test_run_id_follows_what_shapes_the_agent():
     for shaping in ("evaluation.trials=3", "policy.order=output", "seed=1", "task.fitness.trials=2", "evaluation.math=portable"):
         assert run_id(compose(["task=mountain_car", shaping])) != base, shaping
     # libm, the default, leaves the ids (and checkpoints) of the runs made before evaluation.math existed as they were
-    from plasticrl.jobs.evolve import config_hash
+    from plasticrl.jobs.identity import config_hash
 
     from omegaconf import open_dict
 

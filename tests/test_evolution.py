@@ -220,7 +220,7 @@ def test_validated_selection_keeps_k_distinct_candidates_a_trial_and_the_best_va
 
 
 def test_best_ever_ignores_the_validation_keys_and_keeps_its_run_id():
-    from plasticrl.jobs.common import run_id
+    from plasticrl.jobs.identity import run_id
 
     base = compose_cfg("task=mountain_car")
     other = compose_cfg("task=mountain_car", "evolution.validation.trials=7", "optimizer.stagnation=5")

@@ -52,7 +52,7 @@ def test_every_committed_cell_is_what_its_command_makes():
     keys, which shape no number) gives the run id the row's tables carry."""
     import pandas as pd
 
-    from plasticrl.jobs.common import run_id
+    from plasticrl.jobs.identity import run_id
 
     from .conftest import ROOT
 

@@ -79,7 +79,7 @@ def test_docs_check_finds_a_stale_table(tmp_path):
 def test_every_committed_run_is_what_its_command_makes():
     """Each row of docs/results/study/cells.csv names the command that makes it: composing that command gives
     the run id the row's tables carry (the id of everything that shapes a run's numbers)."""
-    from plasticrl.jobs.common import run_id
+    from plasticrl.jobs.identity import run_id
     from plasticrl.config import compose
 
     cells = pd.read_csv(ROOT / "docs" / "results" / "study" / "cells.csv")

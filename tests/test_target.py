@@ -10,7 +10,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from plasticrl.jobs import evolve as evolution
-from plasticrl.jobs.common import run_id
+from plasticrl.jobs.identity import run_id
 from plasticrl.errors import ConfigError
 from plasticrl.jobs.experiment import prepare
 

@@ -39,8 +39,6 @@ tables (``wall_s`` aside) as an uninterrupted run. A checkpoint of other trainin
 that is not our checkpoint, is refused with a one-line error and never executed.
 """
 
-import hashlib
-import json
 import os
 import shutil
 import socket
@@ -59,13 +57,11 @@ from plasticrl.optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
 from plasticrl.runtime.progress import Progress
 from plasticrl.kernels.rng import stream_seed
 from plasticrl.engine.branches import expected_returns
-from plasticrl.engine.simulate import DEFAULT_MATH, Simulator
-from plasticrl.jobs.common import (Job, Result, drop_unset_target, make_simulator, rule_settings, run_test_phase, summary_line, task_fingerprint,
-                     test_spec)
+from plasticrl.engine.simulate import Simulator
+from plasticrl.jobs.common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from plasticrl.jobs.identity import config_hash, task_fingerprint
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}
-#: The config nodes that shape training: a checkpoint resumes only under the same values.
-TRAINING_KEYS = ("task", "optimizer", "rule", "policy", "evolution", "seed", "observability")
 CHECKPOINT = "checkpoint.npz"
 
 
@@ -319,21 +315,6 @@ def target_line(evo: pd.DataFrame, target: float) -> str:
     n = evo["trial"].nunique()
     at = f" (at generation{'s' if len(hit) > 1 else ''} {', '.join(str(int(g)) for g in hit.sort_values())})" if len(hit) else ""
     return f"training: {len(hit)}/{n} trials reached the target {target:g}{at}"
-
-
-def config_hash(cfg: DictConfig) -> str:
-    """What must match for a checkpoint to be resumed: the training groups (:data:`TRAINING_KEYS`).
-
-    The progress display, the backend, the thread count, the test phase, the baseline's and the
-    reproduction's settings live outside them and may change.
-    """
-    whole = OmegaConf.to_container(cfg, resolve=True)  # resolved whole: evolution.validation reads evaluation.*
-    keep = drop_unset_target({k: v for k, v in whole.items() if k in TRAINING_KEYS})
-    if OmegaConf.select(cfg, "evaluation.kernel") == "lanes_fast":  # the one kernel whose numbers differ
-        keep["kernel"] = "lanes_fast"
-    if OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH) != DEFAULT_MATH:  # libm's checkpoints resume as before
-        keep["math"] = str(OmegaConf.select(cfg, "evaluation.math"))
-    return hashlib.sha256(json.dumps(keep, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 _OTHER_TASK = "holds a checkpoint of training on another task (its physics, observation or actions differ from this run's)"

@@ -31,7 +31,6 @@ generation's best row), ``rule_gen0.json``, ``rule_final.json``, ``online.parque
 stand beside the general one).
 """
 
-import hashlib
 import json
 import shutil
 import time
@@ -48,7 +47,7 @@ from plasticrl.runtime.io import save_checkpoint, save_rule, with_run, write_par
 from plasticrl.analysis.scale import bounds, normalise
 from plasticrl.runtime.progress import Progress
 from plasticrl.engine.simulate import Simulator
-from plasticrl.jobs import evolve
+from plasticrl.jobs import evolve, identity
 from plasticrl.jobs.common import Job, Result, rule_settings
 from plasticrl.jobs.transfer import MATRIX_COLUMNS, capped_task, matrix, matrix_lines, optional_int, run_meta, task_config, task_names, task_setups, test_on_tasks
 
@@ -163,7 +162,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     compare = load_compare(OmegaConf.select(cfg, "general.compare"))
     seed = int(cfg.seed)
     shaping = {"train": train, "fitness": fit_cfg, "max_steps": {n: t.max_steps for n, t in train_tasks.items()}, "clip": clip}
-    chash = hashlib.sha256((evolve.config_hash(cfg) + json.dumps(shaping, sort_keys=True)).encode()).hexdigest()[:16]
+    chash = identity.digest_text(identity.config_hash(cfg) + json.dumps(shaping, sort_keys=True))
     label = "general" + (f" (held out: {holdout})" if holdout else "")
 
     def run(out: Path) -> Result:

@@ -23,7 +23,6 @@ and run of the command, ``ran`` or ``done earlier``), so a reproduction resumed 
 whole cost (:func:`plasticrl.report.report.part_costs`).
 """
 
-import hashlib
 import json
 import shutil
 import time
@@ -38,9 +37,10 @@ from plasticrl.errors import ConfigError, require
 from plasticrl.runtime.io import load_rule, log_part, read_table, with_run, write_parquet, write_text
 from plasticrl.analysis.paper import PAPER_COLUMN_FOR_AGENT, TABLE4
 from plasticrl.sarsa import SarsaSettings
-from plasticrl.jobs import evolve
-from plasticrl.jobs.common import (Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, shaping_body, summary_line,
-                     task_fingerprint, test_spec)
+from plasticrl.jobs import evolve, identity
+from plasticrl.jobs.identity import shaping_body, task_fingerprint
+from plasticrl.jobs.common import (Job, Result, TestSpec, make_simulator, rule_settings, run_test_phase, summary_line,
+                     test_spec)
 from plasticrl.jobs.rule import paper_weights
 from plasticrl.jobs.sarsa import sarsa_online
 
@@ -75,7 +75,7 @@ def part_key(cfg: DictConfig, nodes: tuple[str, ...], task=None, **extra) -> dic
     body = shaping_body(cfg, keep=tuple({n.split(".")[0] for n in nodes}))
 
     def digest(value):
-        return hashlib.sha256(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()[:12]
+        return identity.digest(value, 12)
 
     key = {}
     for node in nodes:

@@ -43,7 +43,8 @@ from plasticrl.analysis.scale import NORMALISED_TASKS, bounds
 from plasticrl.kernels.rule import RuleSettings
 from plasticrl.engine.simulate import Simulator
 from plasticrl.analysis.stats import per_trial_means
-from plasticrl.jobs.common import Job, Result, TestSpec, rule_settings, run_id, run_test_phase
+from plasticrl.jobs.common import Job, Result, TestSpec, rule_settings, run_test_phase
+from plasticrl.jobs.identity import run_id
 from plasticrl.jobs.rule import paper_weights
 
 MISSING = ("error", "table4")

@@ -114,7 +114,7 @@ def online_frame(agent: str, task: str, returns: np.ndarray, steps: np.ndarray, 
                  seed: int = 0, run: str = "") -> pd.DataFrame:
     """One row per (trial, episode) of ``returns[T, E]`` / ``steps[T, E]``.
 
-    ``seed`` and ``run`` (the run's id, :func:`plasticrl.jobs.common.run_id`) tell runs apart when
+    ``seed`` and ``run`` (the run's id, :func:`plasticrl.jobs.identity.run_id`) tell runs apart when
     tables of several runs are read together (:mod:`plasticrl.analysis.stats` groups by them).
     """
     T, E = returns.shape

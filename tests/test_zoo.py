@@ -97,9 +97,14 @@ def test_the_mountain_car_default_seed_0_rule_reproduces_its_table2_seeds_value(
     seeds = pd.read_csv(ROOT / "docs" / "results" / "reproduce" / "paper" / "table2_seeds.csv")
     want = seeds[(seeds["task"] == "mountain_car") & (seeds["agent"] == "rule_final") & (seeds["reading"] == "default")
                  & (seeds["seed"] == 0)]["value"].item()
-    from plasticrl.analysis.stats import run_values
+    import math
+
+    from plasticrl.analysis.stats import per_trial_means
 
     df = plasticrl.test_rule(plasticrl.load_rule(name), "mountain_car", trials=30, episodes=1000, progress=False)
-    got = run_values(df)["value"].item()  # Table 2's value, as table2_seeds.csv computes it
-    assert got == want
+    per_trial = per_trial_means(df)["mean_return"].to_numpy()
+    # Table 2's value: the mean of the 30 per-trial means, their sum exactly rounded (pandas' grouped mean, which
+    # table2_seeds.csv used, compensates its sum; a plain one can differ in the last bit)
+    got = math.fsum(per_trial) / len(per_trial)
+    assert len(per_trial) == 30 and got == want
     assert zoo.metadata(name)["test_mean"] == want

@@ -152,8 +152,12 @@ def publish(runs: Path, into: Path | None = None) -> list[Path]:
             continue
         from plasticrl.analysis.stats import per_trial_means, run_values
 
-        per_trial = per_trial_means(rows)["mean_return"]  # Table 2's window, as table2_seeds.csv computes it
-        test_mean = float(run_values(rows)["value"].iloc[0])
+        # Table 2's window over the whole table, as table2_seeds.csv computes it (a mean over fewer rows groups
+        # otherwise and can differ in the last bit)
+        means = per_trial_means(online)
+        per_trial = means[means["agent"].astype(str) == "rule_final"]["mean_return"]
+        values = run_values(online)
+        test_mean = float(values[values["agent"].astype(str) == "rule_final"]["value"].iloc[0])
         select = str(body.get("selection", "best_ever"))
         scheme = str(body.get("scheme") or _config_value(run, runs, ("optimizer", "scheme")) or "jmlr")
         protocol = f"{select}, {scheme}"

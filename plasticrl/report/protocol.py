@@ -105,20 +105,25 @@ def cells_table(cells: pd.DataFrame) -> str:
 
 def factor_tests(cells: pd.DataFrame) -> str:
     """Each factor's effect per task: the other factor held, the two levels' last-200 values across seeds,
-    their medians, and the two-sided Mann-Whitney U p-value (with 5 seeds a side, 0.008 is the smallest p)."""
+    their medians, and the two-sided Mann-Whitney U p-value (with 5 seeds a side, 0.008 is the smallest p); and
+    pooled over both levels of the other factor."""
     lines = ["| task | factor | held | a | b | median a | median b | seeds a / b | U-test p |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     plain = cells[cells["tag"] == ""]
     for task, t in plain.groupby("task", sort=False):
         for factor, other, (a, b) in (("select", "scheme", ("best_ever", "validated")),
                                       ("scheme", "select", ("jmlr", "cosyne11"))):
-            for held, g in t.groupby(other, sort=True):
+            groups = [(f"{other}={held}", g) for held, g in t.groupby(other, sort=True)]
+            levels = [set(t[t[factor] == v][other]) for v in (a, b)]
+            if len(levels[0] & levels[1]) >= 2:  # pooled only where each level of the factor met both of the other
+                groups.append((f"{other} pooled", t[t[other].isin(levels[0] & levels[1])]))
+            for held, g in groups:
                 x = g[g[factor] == a]["last"].to_numpy(float)
                 y = g[g[factor] == b]["last"].to_numpy(float)
                 if x.size == 0 or y.size == 0:
                     continue
                 _, p = mann_whitney(x, y)
-                lines.append(f"| {task} | {factor} | {other}={held} | {a} | {b} | {_fmt(np.median(x))} | "
+                lines.append(f"| {task} | {factor} | {held} | {a} | {b} | {_fmt(np.median(x))} | "
                              f"{_fmt(np.median(y))} | {x.size} / {y.size} | {p:.3g} |")
     return "\n".join(lines)
 

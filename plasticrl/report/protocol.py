@@ -18,7 +18,7 @@ import pandas as pd
 from plasticrl.analysis import paper
 from plasticrl.errors import ConfigError
 from plasticrl.runtime.io import read_table
-from plasticrl.analysis.stats import mann_whitney, spread
+from plasticrl.analysis.stats import mann_whitney, run_values, spread
 from plasticrl.report.common import write_csv, write_markdown
 from plasticrl.report.report import horizon_values
 
@@ -46,11 +46,8 @@ def cell_row(run: Path) -> dict:
     online = read_table(run / "online.parquet")
     evo = read_table(run / "evolution.parquet")
     final = json.loads((run / "rule_final.json").read_text())
-    last = paper.last_episodes(task)
-    value = {}
-    for agent in ("rule_final", "rule_gen0"):
-        g = online[online["agent"].astype(str) == agent]
-        value[agent] = float(g[g["episode"] >= g["episode"].max() + 1 - last].groupby("trial")["return"].mean().mean())
+    values = run_values(online).astype({"agent": str})  # Table 2's value over the whole table, as table2_seeds.csv
+    value = {a: float(values[values["agent"] == a]["value"].iloc[0]) for a in ("rule_final", "rule_gen0")}
     h = horizon_values(online[online["agent"].astype(str) == "rule_final"])
     val = read_table(run / "validation.parquet") if (run / "validation.parquet").exists() else None
     scheme = str((cfg.get("optimizer") or {}).get("scheme", "jmlr"))

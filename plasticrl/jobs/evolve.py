@@ -495,7 +495,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
                          f"generation {final_meta['generation']}, training {fF:.2f}, validation mean {c['val_mean']:.2f}")
         save_rule(out / "rule_final.json", xF, rule.form, rule.window, fitness=fF, evolutionary_trial=kF,
                   n_synapses=task.n_synapses, **final_meta, **meta)
-        lines.append(f"training: best fitness generation 0 = {f0:.2f} (trial {k0}), best found = {fF:.2f} (trial {kF})")
+        final_is = "best found" if vspec is None else "final rule's (validated)"
+        lines.append(f"training: best fitness generation 0 = {f0:.2f} (trial {k0}), {final_is} = {fF:.2f} (trial {kF})")
         train_s = time.perf_counter() - t_start
         if kernel_s > 0:
             lines.append(f"training wall time {train_s:.1f} s, {100 * (1 - kernel_s / train_s):.1f}% of it outside the population kernel")

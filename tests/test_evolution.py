@@ -203,7 +203,7 @@ def test_validated_selection_keeps_k_distinct_candidates_a_trial_and_the_best_va
     # each trial's candidates are its best distinct training fitnesses: the best equals the trial's best_ever
     for k, rows in val.groupby("trial"):
         assert rows["fitness"].max() == evo[evo["trial"] == k]["best_ever"].max()
-        assert (rows["val_min"] <= rows["val_median"]).all() and (rows["val_median"] <= rows["val_mean"] + 1e9).all()
+        assert (rows["val_min"] <= rows["val_median"]).all() and (rows["val_min"] <= rows["val_mean"]).all()
     chosen = val[val["chosen"]].iloc[0]
     assert chosen["val_mean"] == val["val_mean"].max()
     final = json.loads((out / "rule_final.json").read_text())

@@ -19,7 +19,7 @@ import time
 
 from harness import ROOT
 
-SECTIONS = ("trial", "population", "lanes", "paths", "memo", "sync", "abcd", "sarsa", "evolution", "gym")
+SECTIONS = ("trial", "population", "lanes", "paths", "memo", "sync", "abcd", "sarsa", "evolution", "gym", "deep")
 
 
 def main(argv=None) -> int:

@@ -42,8 +42,8 @@ def __getattr__(name):  # the API on first use: `import plasticrl` stays light
         from plasticrl.zoo import load_rule
 
         return load_rule
-    if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.gym.agent)
-        from plasticrl.gym.agent import PlasticAgent
+    if name == "PlasticAgent":  # an evolved rule in one's own loop (plasticrl.gym.plastic_agent)
+        from plasticrl.gym.plastic_agent import PlasticAgent
 
         return PlasticAgent
     raise AttributeError(f"module 'plasticrl' has no attribute {name!r}")

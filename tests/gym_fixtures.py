@@ -26,10 +26,19 @@ def image_obs():
     return _Env(spaces.Box(0, 255, (8, 8, 3), dtype=np.uint8), spaces.Discrete(2))
 
 
+def multi_binary():
+    return _Env(spaces.Box(-1, 1, (2,)), spaces.MultiBinary(3))
+
+
+def unbounded_box():
+    return _Env(spaces.Box(-1, 1, (2,)), spaces.Box(-np.inf, np.inf, (2,)))
+
+
 def broken():
     raise RuntimeError("this env cannot be made")
 
 
-for _id, _entry in (("DictObs-v0", dict_obs), ("ImageObs-v0", image_obs), ("Broken-v0", broken)):
+for _id, _entry in (("DictObs-v0", dict_obs), ("ImageObs-v0", image_obs), ("Broken-v0", broken), ("MultiBinary-v0", multi_binary),
+                     ("UnboundedBox-v0", unbounded_box)):
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_entry)

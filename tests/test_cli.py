@@ -72,6 +72,8 @@ BAD = [
     (["observability=half"], "observability: must be one of"),
     (["evaluation.trails=3"], "evaluation.trails"),
     (["agent=rule", "agent.weights=paper", "policy.output=softmax"], "policy.output: must be one of ['tanh', 'winner', 'onehot']"),
+    (["task=gym", "task.id=Pendulum-v1", "policy.hidden=[0]"], "policy.hidden: must be a list of hidden layer sizes"),
+    (["task=mountain_car", "policy.hidden=[8]"], "policy.hidden: runs on task=gym"),
 ]
 
 

@@ -1,4 +1,4 @@
-"""task=gym: any gymnasium env as a task (plasticrl.gym.task) and PlasticAgent (plasticrl.gym.agent).
+"""task=gym: any gymnasium env as a task (plasticrl.gym.task) and PlasticAgent (plasticrl.gym.plastic_agent).
 
 The oracle for the agent-step kernel is the fused kernel itself on our own envs: ``task=gym
 task.id=plasticrl/<Task>-v0`` must give byte-identical returns, steps, final weights and tie logs to the
@@ -15,7 +15,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from plasticrl.gym.agent import PlasticAgent, obs_scaling
+from plasticrl.gym.agent import obs_scaling
+from plasticrl.gym.plastic_agent import PlasticAgent
 from plasticrl.jobs.common import rule_settings
 from plasticrl.config import compose
 from plasticrl.errors import ConfigError
@@ -171,7 +172,24 @@ def test_obs_scaling_of_box_bounds():
 
 
 BAD = [
-    (["task.id=Pendulum-v1"], "task.id", "must be Discrete"),
+    (["task.id=tests.gym_fixtures:MultiBinary-v0"], "task.id", "must be Discrete or a flat Box"),
+    (["task.id=tests.gym_fixtures:UnboundedBox-v0"], "task.id", "finite bounds"),
+    (["task.id=Pendulum-v1", "policy.output=winner"], "policy.output", "no winner"),
+    (["task.id=Pendulum-v1", "policy.argmax=activation"], "policy.argmax", "no argmax"),
+    (["task.id=Pendulum-v1", "rule=eq2"], "rule", "look-ahead"),
+    (["task.id=CartPole-v1", "policy.hidden=[8]", "rule=eq1"], "rule", "look-ahead"),
+    (["task.id=CartPole-v1", "policy.hidden=[0]"], "policy.hidden", "integer >= 1"),
+    (["task.id=CartPole-v1", "policy.hidden=[-3]"], "policy.hidden", "integer >= 1"),
+    (["task.id=CartPole-v1", "policy.hidden=abc"], "policy.hidden", "list of hidden layer sizes"),
+    (["task.id=CartPole-v1", "policy.init=zeros"], "policy.init", "must be one of"),
+    (["task.id=CartPole-v1", "policy.init=normal", "policy.init_scale=0"], "policy.init_scale", "> 0"),
+    (["task.id=CartPole-v1", "rule.share=neuron"], "rule.share", "must be one of"),
+    (["task.id=CartPole-v1", "rule=abcd_synapse", "rule.share=all"], "rule.share", "share=synapse"),
+    (["task.id=CartPole-v1", "rule=eq3", "rule.share=synapse"], "rule.share", "not built"),
+    (["task.id=CartPole-v1", "policy.hidden=[4]", "rule=eq3", "rule.update=sync", "rule.state_reset=episode",
+      "policy.output=onehot"], "rule.update", "one-layer"),
+    (["task.id=CartPole-v1", "task.clip=0"], "task.clip", "> 0"),
+    (["task.id=CartPole-v1", "+task.variant.body_mass.torso=2"], "task.variant", "MuJoCo"),
     (["task.id=tests.gym_fixtures:DictObs-v0"], "task.id", "must be a Box"),
     (["task.id=tests.gym_fixtures:ImageObs-v0"], "task.id", "flat vector"),
     (["task.id=NoSuchEnv-v9"], "task.id", "unknown gymnasium environment"),
@@ -198,7 +216,7 @@ def test_bad_gym_input_is_a_config_error_naming_the_key(overrides, key, words):
 
 
 def test_cli_bad_gym_input_exits_2_and_writes_nothing(tmp_path):
-    for i, args in enumerate((["task.id=Pendulum-v1"], ["task.id=CartPole-v1", "task.observe=[9]"])):
+    for i, args in enumerate((["task.id=tests.gym_fixtures:MultiBinary-v0"], ["task.id=CartPole-v1", "task.observe=[9]"])):
         out = tmp_path / f"run{i}"
         res = subprocess.run([sys.executable, "-c", "from plasticrl.cli import main; main()", "task=gym", *args,
                               f"hydra.run.dir={out}"], capture_output=True, text=True, timeout=600)

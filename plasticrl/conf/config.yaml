@@ -25,6 +25,10 @@ policy:                      # Section 2.1, and the readings the paper leaves op
   bias_position: last        # bias synapse last | first within that order
   reset_state: true          # policy's recurrent activations reset to 0 at each episode start
   output: tanh               # output layer after the argmax: tanh (all keep tanh) | winner (winner's tanh, 0 elsewhere) | onehot
+  hidden: []                 # hidden layer sizes, e.g. [128,64]: every synapse of every layer plastic ([]: the paper's one layer; task=gym only)
+  recurrent: true            # the output layer reads its own previous outputs (the paper's full recurrence); false: feed-forward
+  init: ones                 # starting weights: ones (every weight init_weight, the paper) | normal (N(0, init_scale^2)) | uniform (U(-init_scale, init_scale)); task=gym only
+  init_scale: 0.1
 
 evaluation:                  # the testing phase (Section 3.4; conf/evaluation_task/ for the NS task's 3000 / 500)
   trials: 30

@@ -1,4 +1,5 @@
-"""The plastic policy and its rule one step at a time: the agent-step kernel and :class:`PlasticAgent`.
+"""The plastic policy and its rule one step at a time: the agent-step kernel (:class:`~plasticrl.gym.plastic_agent.PlasticAgent`
+and ``task=gym`` call it).
 
 :mod:`plasticrl.engine.simulate` runs a whole trial inside one kernel, its environment compiled in. Here the
 environment is someone else's (a gymnasium env, stepped in Python), so the trial loop is cut at the
@@ -32,12 +33,11 @@ from numba import njit
 
 from plasticrl.kernels.envs.core import observe
 from plasticrl.errors import require
-from plasticrl.kernels.policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
-from plasticrl.kernels.rng import stream_seed
+from plasticrl.kernels.policy import ARGMAX_NAMES, OUTPUT_NAMES, act
 from plasticrl.kernels.rule import (PRE_NAMES, RESET_EPISODE, RESET_NAMES, RESET_STEP, RESET_SYNAPSE, UPDATE_NAMES, RuleSettings,
                    presynaptic, rule_update)
 
-__all__ = ["AgentState", "PlasticAgent", "SCALES", "agent_kernel", "new_state", "obs_scaling"]
+__all__ = ["AgentState", "SCALES", "agent_kernel", "check_spaces", "new_state", "obs_scaling"]
 
 
 class AgentState(NamedTuple):
@@ -205,114 +205,25 @@ def obs_scaling(space, observe=None, key: str = "task.observe", scale: str = "bo
     return idx, np.ascontiguousarray(center), np.ascontiguousarray(half)
 
 
-def check_spaces(observation_space, action_space, key: str = "observation_space"):
-    """``(obs_dim_full, n_actions, action_start)`` of a flat ``Box`` observation and a ``Discrete`` action
-    space; anything else is a :class:`~plasticrl.errors.ConfigError` naming ``key``."""
+def check_spaces(observation_space, action_space, key: str = "observation_space", allow_box: bool = False):
+    """``(obs_dim_full, n_actions, action_start, box)`` of a flat ``Box`` observation and a ``Discrete`` action space
+    (``box`` False) or, with ``allow_box``, a flat ``Box`` action space with finite bounds (``box`` True, ``n_actions``
+    its components, ``action_start`` 0); anything else is a :class:`~plasticrl.errors.ConfigError` naming ``key``."""
     from gymnasium import spaces
 
-    require(isinstance(action_space, spaces.Discrete), key,
-            f"the action space must be Discrete (the policy's argmax picks one of n actions), got {action_space}")
     require(isinstance(observation_space, spaces.Box), key,
             f"the observation space must be a Box (a vector of numbers), got {type(observation_space).__name__}: {observation_space}")
     require(len(observation_space.shape) == 1, key,
             f"the observation must be a flat vector, got a Box of shape {observation_space.shape} (an image? flatten it with a wrapper)")
+    if allow_box and isinstance(action_space, spaces.Box):
+        require(len(action_space.shape) == 1 and action_space.shape[0] >= 1, key,
+                f"a Box action space must be a flat vector, got shape {action_space.shape}")
+        low, high = np.asarray(action_space.low, dtype=np.float64), np.asarray(action_space.high, dtype=np.float64)
+        require(bool(np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)), key,
+                f"a Box action space needs finite bounds, low < high (each tanh output is mapped onto them), got {action_space}")
+        return int(observation_space.shape[0]), int(action_space.shape[0]), 0, True
+    allowed = "Discrete or a flat Box" if allow_box else "Discrete (the policy's argmax picks one of n actions)"
+    require(isinstance(action_space, spaces.Discrete), key, f"the action space must be {allowed}, got {action_space}")
     n = int(action_space.n)
     require(n >= 2, key, f"the action space must have at least 2 actions, got {action_space}")
-    return int(observation_space.shape[0]), n, int(action_space.start)
-
-
-class PlasticAgent:
-    """An evolved rule and its plastic policy for one's own loop: ``step(obs, reward) -> action``.
-
-    ``weights``: the rule's weight vector (a saved rule's, Table 4's); ``observation_space`` a flat ``Box``,
-    ``action_space`` a ``Discrete`` (gymnasium spaces); ``rule_settings``: :class:`~plasticrl.kernels.rule.RuleSettings`'
-    fields (``form``, ``window``, ``state_reset``, ``order_major``, ``output``, ``update``, ...; defaults the
-    package's) plus ``observe`` (the observed components, default all), ``scale`` (``bounds``, ``none``:
-    :func:`obs_scaling`), ``reward_scale`` (the rule sees
-    ``reward / reward_scale``), ``seed``, ``rule_index`` and ``trial`` (the tie-break stream is
-    ``stream_seed(seed, rule_index, trial)``, as trial ``trial`` of rule ``rule_index`` in
-    :class:`~plasticrl.engine.simulate.Simulator`). Observations are scaled by the Box bounds as ``task=gym`` scales them.
-
-    * ``step(obs, reward)``: ``reward`` is the one that followed the previous action (ignored at an episode's
-      first step: pass 0); returns the action (``action_space.start + index``);
-    * ``end_episode(obs, reward)``: the episode ended (terminated or truncated) at ``obs`` paying ``reward``; the
-      rule learns from that last transition and the next ``step`` begins a new episode;
-    * ``reset_trial(trial=None)``: a new trial (weights back to ``init_weight``, every state zero), drawing from
-      stream ``trial`` (default: the next one).
-
-    Each call runs the same agent-step kernel as ``task=gym`` (a batch of one), so the numbers are the kernels'.
-    """
-
-    def __init__(self, weights, observation_space, action_space, observe=None, reward_scale: float = 1.0, seed: int = 0,
-                 rule_index: int = 0, trial: int = 0, scale: str = "bounds", **rule_settings):
-        self.rule = RuleSettings(**rule_settings)
-        w = np.ascontiguousarray(np.atleast_2d(np.asarray(weights, dtype=np.float64)))
-        self.n_obs, self.n_actions, self.action_start = check_spaces(observation_space, action_space)
-        self.obs_idx, self.obs_center, self.obs_half = obs_scaling(observation_space, observe, "observe", scale, "scale")
-        n_in = self.obs_idx.shape[0] + 1 + self.n_actions
-        n_weights = self.rule.size(n_in * self.n_actions)  # abcd_synapse: 5 per synapse of this policy
-        require(w.shape == (1, n_weights), "weights",
-                f"a rule of form {self.rule.form} (window {self.rule.window}) has {n_weights} weights, got shape {np.shape(weights)}")
-        require(bool(np.all(np.isfinite(w))), "weights", "must be finite numbers")
-        self.weights = w
-        require(float(reward_scale) > 0, "reward_scale", f"must be > 0, got {reward_scale!r}")
-        self.reward_scale = float(reward_scale)
-        self.seed, self.rule_index = int(seed), int(rule_index)
-        d = int(self.obs_idx.shape[0])
-        order = synapse_order(d, self.n_actions, self.rule.order_major, self.rule.bias_position)
-        n_in = d + 1 + self.n_actions
-        self.rows, self.cols = order // n_in, order % n_in
-        self._kernel = kernel_for(self.rule)
-        self._scripts = np.zeros((1, 1), dtype=np.int64)
-        self._n_scripts = np.zeros(1, dtype=np.int64)
-        self._logs = np.zeros((1, 0, 3), dtype=np.int64)
-        self._live = np.zeros(1, dtype=np.int64)
-        self._actions = np.zeros(1, dtype=np.int64)
-        self._obs = np.zeros((1, self.n_obs))
-        self._obs_start = np.zeros((1, self.n_obs))
-        self._reward = np.zeros(1)
-        self._flags = np.zeros((3, 1), dtype=np.bool_)  # learn, ended, begin
-        self.reset_trial(int(trial))
-
-    def reset_trial(self, trial: int | None = None) -> None:
-        """Start a new trial: fresh weights and states, the tie-break stream of ``trial`` (default the next)."""
-        self.trial = self.trial + 1 if trial is None else int(trial)
-        seed = stream_seed(np.uint64(self.seed % 2**64), self.rule_index, self.trial)
-        self.state = new_state(1, int(self.obs_idx.shape[0]), self.n_actions, self.rule, [seed])
-        self.in_episode = False
-
-    @property
-    def policy_weights(self) -> np.ndarray:
-        """The policy's current weights ``[n_actions, n_obs_seen + 1 + n_actions]`` (a copy)."""
-        d = int(self.obs_idx.shape[0])
-        return self.state.W[0].reshape(self.n_actions, d + 1 + self.n_actions).copy()
-
-    def _call(self, obs, reward, learn: bool, ended: bool, begin: bool) -> int:
-        o = np.asarray(obs, dtype=np.float64).reshape(-1)
-        require(o.shape[0] == self.n_obs, "obs", f"must have {self.n_obs} components (the observation space's), got {o.shape[0]}")
-        if begin:
-            self._obs_start[0] = o
-        else:
-            self._obs[0] = o
-        self._reward[0] = float(reward)
-        f = self._flags
-        f[0, 0], f[1, 0], f[2, 0] = learn, ended, begin
-        self._kernel(self.rows, self.cols, self.rule.reset_policy_state, self.obs_idx, self.obs_center, self.obs_half,
-                     self.reward_scale, self.weights, self._live, self.state, self._live, self._obs, self._reward,
-                     f[0], f[1], f[2], self._obs_start, self._scripts, self._n_scripts, self._logs, self._actions)
-        return int(self._actions[0])
-
-    def step(self, obs, reward: float = 0.0) -> int:
-        """The action for ``obs``; ``reward`` followed the previous action (ignored at an episode's first step)."""
-        if not self.in_episode:
-            self.in_episode = True
-            return self._call(obs, 0.0, False, False, True) + self.action_start
-        return self._call(obs, reward, True, False, False) + self.action_start
-
-    def end_episode(self, obs, reward: float, learn: bool = True) -> None:
-        """The episode ended at ``obs`` with ``reward`` (the last transition); the rule learns from it (unless
-        ``learn`` is false: ``task.learn_on_truncation=false``'s reading of a truncated episode)."""
-        if not self.in_episode:
-            raise RuntimeError("end_episode() before any step() of the episode")
-        self._call(obs, reward, bool(learn), True, False)
-        self.in_episode = False
+    return int(observation_space.shape[0]), n, int(action_space.start), False

@@ -82,22 +82,61 @@ class GymTask:
     reward_scale: float
     learn_on_truncation: bool = True  # the rule learns from a truncated episode's last transition
     family: str = GYM_FAMILY
+    box: bool = False  # a Box action space: n_actions continuous outputs mapped onto [action_low, action_high]
+    action_low: np.ndarray | None = None  # float64 [n_actions] (Box)
+    action_high: np.ndarray | None = None
+    clip: float | None = None  # task.clip: each scaled observed component clipped to [-clip, clip]
+    variant: tuple = ()  # task.variant: ((field, ((name, factor), ...)), ...), a changed body (plasticrl.gym.variant)
+    deep: Any = None  # plasticrl.gym.deep.DeepSettings: the policy's shape off the paper's one layer (None: the paper's)
 
     @property
     def obs_dim(self) -> int:
         return int(self.obs_idx.shape[0])
 
     @property
+    def layout(self):
+        """The deep policy's :class:`~plasticrl.kernels.deep.Layout` (the paper's one layer when ``deep`` is None)."""
+        from plasticrl.kernels.deep import make_layout
+
+        d = self.deep
+        return make_layout(self.obs_dim, self.n_actions, d.hidden if d else (), d.recurrent if d else True,
+                           d.order if d else "input", d.bias_position if d else "last")
+
+    @property
     def n_synapses(self) -> int:
-        """The policy's synapses: every action's output reads the observation, the bias and every output."""
+        """The policy's synapses: every action's output reads the observation, the bias and every output (a deep
+        policy: every layer's, :mod:`plasticrl.kernels.deep`)."""
+        if self.deep is not None:
+            return int(self.layout.n_weights)
         return (self.obs_dim + 1 + self.n_actions) * self.n_actions
 
+    def genome_size(self, rule) -> int:
+        """The length of ``rule``'s weight vector on this task's policy."""
+        if self.deep is not None:
+            from plasticrl.kernels.deep import genome_size
+
+            return genome_size(rule.form, self.deep.share, self.layout)
+        return rule.size(self.n_synapses)
+
     def make_env(self):
-        """One env of this task (``gymnasium.make(id, **kwargs)``, ``max_episode_steps=task.max_steps`` if set)."""
+        """One env of this task (``gymnasium.make(id, **kwargs)``, ``max_episode_steps=task.max_steps`` if set), its
+        body changed by ``task.variant`` if one is set."""
         import gymnasium
 
         extra = {} if self.max_steps is None else {"max_episode_steps": int(self.max_steps)}
-        return gymnasium.make(self.id, **dict(self.kwargs), **extra)
+        env = gymnasium.make(self.id, **dict(self.kwargs), **extra)
+        if self.variant:
+            from plasticrl.gym.variant import apply_variant
+
+            apply_variant(env, self.variant)
+        return env
+
+    def obs_bounds(self):
+        """``(low, high)`` in the env's units that ``task.clip`` clips each Box component to (``None``: no clip)."""
+        if self.clip is None:
+            return None
+        c = float(self.clip)
+        return self.obs_center - c * self.obs_half, self.obs_center + c * self.obs_half
 
 
 def _first_line(err: BaseException) -> str:
@@ -111,8 +150,10 @@ def _plain(value):
     return OmegaConf.to_container(value, resolve=True) if OmegaConf.is_config(value) else value
 
 
-def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
-    """The :class:`GymTask` of ``cfg`` (``cfg.task`` of ``task=gym``); makes one env to read its spaces."""
+def build_gym_task(cfg: Mapping[str, Any], deep=None) -> GymTask:
+    """The :class:`GymTask` of ``cfg`` (``cfg.task`` of ``task=gym``); makes one env to read its spaces. ``deep``:
+    a :class:`~plasticrl.gym.deep.DeepSettings` (the job's ``policy`` and ``rule`` off the paper's one layer), or
+    None; a Box action space needs one (:func:`plasticrl.gym.deep.deep_settings` makes it for any job)."""
     try:
         import gymnasium
     except ImportError:
@@ -135,25 +176,44 @@ def build_gym_task(cfg: Mapping[str, Any]) -> GymTask:
     try:
         env = gymnasium.make(env_id, **kwargs, **extra)
     except gymnasium.error.DependencyNotInstalled as err:
-        raise ConfigError("task.id", f"{env_id!r} needs an optional dependency ({_first_line(err)}); for box2d envs: "
-                                     f"pip install 'plasticrl[box2d]'") from None
+        extra_name = "mujoco" if "mujoco" in str(err).lower() else "box2d"
+        raise ConfigError("task.id", f"{env_id!r} needs an optional dependency ({_first_line(err)}): "
+                                     f"pip install 'plasticrl[{extra_name}]'") from None
     except gymnasium.error.Error as err:  # NameNotFound, VersionNotFound, NamespaceNotFound, ...
         raise ConfigError("task.id", f"unknown gymnasium environment {env_id!r} ({_first_line(err)})") from None
     except Exception as err:  # the env's own constructor failed (a bad keyword, a missing file, ...)
         key = "task.kwargs" if kwargs else "task.id"
         raise ConfigError(key, f"gymnasium.make({env_id!r}{''.join(f', {k}={v!r}' for k, v in kwargs.items())}) failed: "
                                f"{_first_line(err)}") from None
+    clip = cfg.get("clip")
+    if clip is not None:
+        clip = float(as_number(clip, "task.clip", low=0, above=True))
     try:
-        n_obs, n_actions, start = check_spaces(env.observation_space, env.action_space, "task.id")
+        n_obs, n_actions, start, box = check_spaces(env.observation_space, env.action_space, "task.id", allow_box=True)
         idx, center, half = obs_scaling(env.observation_space, _plain(cfg.get("observe")), "task.observe",
                                          str(cfg.get("scale", "bounds")), "task.scale")
         env_limit = env.spec.max_episode_steps if env.spec is not None else None
+        low = high = None
+        if box:
+            low = np.asarray(env.action_space.low, dtype=np.float64).reshape(-1).copy()
+            high = np.asarray(env.action_space.high, dtype=np.float64).reshape(-1).copy()
+        from plasticrl.gym.variant import parse_variant, apply_variant
+
+        variant = parse_variant(_plain(cfg.get("variant")), "task.variant")
+        if variant:
+            apply_variant(env, variant)  # a name the body lacks is a one-line error here, before anything runs
     finally:
         env.close()
+    if box:
+        require(deep is not None, "task.id", f"{env_id!r} has a Box action space {env.action_space}: it runs on the deep "
+                                             f"policy (plasticrl.gym.deep.deep_settings)")
+        deep.check_box(env_id)
     name = cfg.get("name") or env_id
     return GymTask(name=str(name), id=env_id, kwargs=tuple(sorted(kwargs.items())), obs_idx=idx, obs_center=center,
                    obs_half=half, n_obs=n_obs, n_actions=n_actions, action_start=start, max_steps=max_steps,
-                   env_max_steps=env_limit, reward_scale=float(reward_scale), learn_on_truncation=learn_trunc)
+                   env_max_steps=env_limit, reward_scale=float(reward_scale), learn_on_truncation=learn_trunc, box=box,
+                   action_low=low, action_high=high, clip=clip, variant=variant,
+                   deep=deep if (deep is not None and (box or not deep.is_paper)) else None)
 
 
 def check_gym_agent(agent) -> None:
@@ -231,6 +291,32 @@ class GymSimulator:
 
         return Simulator._weights(self, weights)  # the same check: the genome's length on this task, finite
 
+    # The hooks a policy of another shape overrides (plasticrl.gym.deep.DeepSimulator): its state, its kernel's
+    # call, the env's actions and the final weights' shape. The episode loop below is the same for every shape.
+
+    def _new_state(self, W, job_row, job_rule, job_trial, seed):
+        s64 = np.uint64(int(seed) % 2**64)
+        return new_state(len(job_row), self.task.obs_dim, self.task.n_actions, self.rule,
+                         [stream_seed(s64, int(r), int(t)) for r, t in zip(job_rule, job_trial)])
+
+    def _stepper(self, S, W, job_row, scripts, n_scripts, logs, actions):
+        """``step(live, obs, reward, learn, ended, begin, obs_start)``: one call of the kernel, actions into
+        ``actions``; and ``env_actions()``, the actions as the envs take them."""
+        task, rule = self.task, self.rule
+        kernel = kernel_for(rule)
+        args = (self.rows, self.cols, rule.reset_policy_state, task.obs_idx, task.obs_center, task.obs_half, task.reward_scale, W,
+                job_row, S)
+        start = task.action_start
+
+        def step(live, obs, reward, learn, ended, begin, obs_start):
+            kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, logs, actions)
+
+        return step, lambda: (actions + start).tolist()
+
+    def _final_shape(self) -> tuple:
+        t = self.task
+        return (t.n_actions, t.obs_dim + 1 + t.n_actions)
+
     def run_jobs(self, W: np.ndarray, job_row, job_rule, job_trial, n_episodes: int, seed: int, scripts=None, n_scripts=None,
                  timing: bool = False):
         """Simulate job ``j`` (trial ``job_trial[j]`` of rule ``W[job_row[j]]`` numbered ``job_rule[j]``) on its own
@@ -240,7 +326,7 @@ class GymSimulator:
         from plasticrl.engine.simulate import Jobs
 
         t_start = time.perf_counter()
-        task, rule = self.task, self.rule
+        task = self.task
         J, E = len(job_row), int(n_episodes)
         i64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.int64))  # noqa: E731
         job_row, job_rule, job_trial = i64(job_row), i64(job_rule), i64(job_trial)
@@ -252,28 +338,26 @@ class GymSimulator:
         if J == 0:
             return out
         W = np.ascontiguousarray(W, dtype=np.float64)
-        s64 = np.uint64(int(seed) % 2**64)
-        S = new_state(J, task.obs_dim, task.n_actions, rule, [stream_seed(s64, int(r), int(t)) for r, t in zip(job_rule, job_trial)])
+        S = self._new_state(W, job_row, job_rule, job_trial, seed)
         if self._batch is None:
             self._batch = EnvBatch(task)
         envs = self._batch.take(J)
-        kernel = kernel_for(rule)
-        args = (self.rows, self.cols, rule.reset_policy_state, task.obs_idx, task.obs_center, task.obs_half, task.reward_scale, W,
-                job_row, S)
+        actions = np.zeros(J, dtype=np.int64)
+        step, env_actions = self._stepper(S, W, job_row, scripts, n_scripts, out.logs, actions)
+        bounds = task.obs_bounds()
+        clip = (lambda o: np.clip(o, bounds[0], bounds[1])) if bounds is not None else (lambda o: o)  # noqa: E731
         D = task.n_obs
         obs, obs_start, reward = np.zeros((J, D)), np.zeros((J, D)), np.zeros(J)
         learn, ended, begin = np.zeros(J, dtype=np.bool_), np.zeros(J, dtype=np.bool_), np.ones(J, dtype=np.bool_)
-        actions = np.zeros(J, dtype=np.int64)
         t_env = time.perf_counter()
         for j in range(J):
-            obs_start[j] = envs[j].reset(seed=env_seed(seed, job_rule[j], job_trial[j]))[0]
+            obs_start[j] = clip(envs[j].reset(seed=env_seed(seed, job_rule[j], job_trial[j]))[0])
         env_s = time.perf_counter() - t_env
         live = np.arange(J, dtype=np.int64)
-        kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, out.logs, actions)
+        step(live, obs, reward, learn, ended, begin, obs_start)
         learn[:], begin[:] = True, False
         cap = task.max_steps if task.max_steps is not None else np.iinfo(np.int64).max
         learn_trunc = task.learn_on_truncation
-        start = task.action_start
         returns, steps = out.returns, out.steps
         ep, t, total = [0] * J, [0] * J, [0.0] * J
         step_fns = [env.step for env in envs]
@@ -281,14 +365,14 @@ class GymSimulator:
         live_list = list(range(J))
         flagged: list = []  # trials whose episode ended at the previous step (their flags are set back first)
         while live_list:
-            acts = actions.tolist()
+            acts = env_actions()
             for j in flagged:
                 ended[j], begin[j], learn[j] = False, False, True
             flagged = []
             still, obs_rows, rewards = [], [], []
             t_env = time.perf_counter()
             for j in live_list:
-                o, r, term, trunc, _ = step_fns[j](acts[j] + start)
+                o, r, term, trunc, _ = step_fns[j](acts[j])
                 obs_rows.append(o)
                 rewards.append(r)
                 total[j] += r
@@ -301,16 +385,16 @@ class GymSimulator:
                     returns[j, e], steps[j, e] = total[j], t[j]
                     ep[j], total[j], t[j] = e + 1, 0.0, 0
                     if e + 1 < E:
-                        obs_start[j] = reset_fns[j]()[0]
+                        obs_start[j] = clip(reset_fns[j]()[0])
                         begin[j] = True
                         still.append(j)
                 else:
                     still.append(j)
             env_s += time.perf_counter() - t_env
             live = np.asarray(live_list, dtype=np.int64)
-            obs[live] = obs_rows  # one conversion of the step's observations (float32 rows become float64 exactly)
+            obs[live] = clip(np.asarray(obs_rows, dtype=np.float64)) if bounds is not None else obs_rows  # one conversion (float32 rows become float64 exactly)
             reward[live] = rewards
-            kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, out.logs, actions)
+            step(live, obs, reward, learn, ended, begin, obs_start)
             live_list = still
         out.final[:] = S.W
         out.n_logs[:] = np.where(S.n_tie <= self.max_ties, S.n_tie, -1)
@@ -331,6 +415,5 @@ class GymSimulator:
         jobs = self.run_jobs(W, rows, rows + int(first_rule), np.tile(np.arange(T), P) + int(first_trial), int(n_episodes), seed)
         source = np.arange(P * T).reshape(P, T)
         branches = np.array([distinct_branches(jobs, source[i]) for i in range(P)], dtype=np.int64)
-        t = self.task
         return Rollout(jobs.returns.reshape(P, T, -1), jobs.steps.reshape(P, T, -1),
-                       jobs.final.reshape(P, T, t.n_actions, t.obs_dim + 1 + t.n_actions), branches, P * T)
+                       jobs.final.reshape(P, T, *self._final_shape()), branches, P * T)

@@ -63,6 +63,12 @@ def rule_settings(cfg: DictConfig) -> RuleSettings:
     )
 
 
+def genome_size(task, rule: RuleSettings) -> int:
+    """The length of ``rule``'s weight vector on ``task``'s policy (a deep policy's: :meth:`GymTask.genome_size`)."""
+    size = getattr(task, "genome_size", None)
+    return int(size(rule)) if size is not None else rule.size(task.n_synapses)
+
+
 @dataclass
 class TestSpec:
     """The testing phase of Section 3.4: ``trials`` RL trials of ``episodes`` episodes."""
@@ -96,6 +102,10 @@ def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None
     if getattr(task, "family", None) == "gym":
         from plasticrl.gym.task import GymSimulator
 
+        if getattr(task, "deep", None) is not None:  # hidden layers, random starts, a Box action: the deep kernel
+            from plasticrl.gym.deep import DeepSimulator
+
+            return DeepSimulator(task, rule or rule_settings(cfg))
         return GymSimulator(task, rule or rule_settings(cfg))
     memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
     return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)),

@@ -58,7 +58,8 @@ from plasticrl.runtime.progress import Progress
 from plasticrl.kernels.rng import stream_seed
 from plasticrl.engine.branches import expected_returns
 from plasticrl.engine.simulate import Simulator
-from plasticrl.jobs.common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from plasticrl.jobs.common import (Job, Result, genome_size, make_simulator, rule_settings, run_test_phase, summary_line,
+                                   test_spec)
 from plasticrl.jobs.identity import config_hash, task_fingerprint
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}
@@ -378,7 +379,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     f_mode = OmegaConf.select(cfg, "task.fitness.mode", default="sampled")
     require(f_mode in FITNESS_MODES, "task.fitness.mode", f"must be one of {list(FITNESS_MODES)}, got {f_mode!r}")
     f_cap = config_int(cfg, "task.fitness.max_branches") if f_mode == "expected" else 64
-    n_weights = rule.size(task.n_synapses)  # the genome's length (abcd_synapse: 5 per synapse of this task)
+    n_weights = genome_size(task, rule)  # the genome's length (abcd_synapse: 5 per synapse of this task)
     make_optimizer(cfg.optimizer, n_weights, np.random.default_rng(0))  # validates optimizer.*
     require(cfg.evaluation.backend in ("local", "ray"), "evaluation.backend", f"must be 'local' or 'ray', got {cfg.evaluation.backend!r}")
     if cfg.evaluation.backend == "ray":

@@ -54,9 +54,14 @@ def make_any_task(cfg: DictConfig):
     (``task=gym``: :func:`~plasticrl.gym.task.build_gym_task`, after the checks of the rest of the job)."""
     from plasticrl.gym.task import build_gym_task, check_gym_job, is_gym_task
 
+    from plasticrl.gym.deep import check_fused, deep_settings
+    from plasticrl.jobs.common import rule_settings
+
+    rule = rule_settings(cfg)
     if is_gym_task(cfg.task):
         check_gym_job(cfg)
-        return build_gym_task(cfg.task)
+        return build_gym_task(cfg.task, deep_settings(cfg, rule))
+    check_fused(cfg, rule)
     return build_task(cfg.task, str(cfg.observability))
 
 

@@ -48,7 +48,8 @@ def drop_unset_target(body: dict) -> dict:
     target is the run it was before the key existed, so its id and checkpoint stay valid), ``task.max_return``
     (it reaches the numbers only as the target's default, which the id holds resolved), ``evolution.select`` and
     ``evolution.validation`` under ``select=best_ever`` (validation is then not run), and ``optimizer.scheme`` and
-    ``optimizer.stagnation`` under ``scheme=jmlr`` (the stagnation rule is the released scheme's): runs from
+    ``optimizer.stagnation`` under ``scheme=jmlr`` (the stagnation rule is the released scheme's), task=gym's
+    ``task.clip`` and ``task.variant`` while null, and the paper's policy shape (:func:`drop_paper_shape`): runs from
     before those keys keep their ids and checkpoints."""
     evo, task, opt = body.get("evolution"), body.get("task"), body.get("optimizer")
     if isinstance(evo, dict) and evo.get("target", 0) is None:
@@ -61,7 +62,29 @@ def drop_unset_target(body: dict) -> dict:
         opt.pop("stagnation", None)
     if isinstance(task, dict):
         task.pop("max_return", None)
+        for key in ("clip", "variant"):  # task=gym's: null is the env as it is
+            if key in task and task[key] is None:
+                task.pop(key)
+    drop_paper_shape(body)
     return body
+
+
+#: The policy's and the rule's shape keys at the paper's settings (issue 35): left out of ids, so every run from
+#: before the keys keeps its id and checkpoint.
+PAPER_SHAPE = {"policy": {"hidden": [], "recurrent": True, "init": "ones"}}
+
+
+def drop_paper_shape(body: dict) -> None:
+    pol, rule = body.get("policy"), body.get("rule")
+    if isinstance(pol, dict):
+        for key, value in PAPER_SHAPE["policy"].items():
+            if key in pol and pol[key] == value:
+                pol.pop(key)
+        if "init" not in pol:  # the scale of a random start means nothing under init=ones
+            pol.pop("init_scale", None)
+    if isinstance(rule, dict) and "share" in rule:
+        if rule["share"] == ("synapse" if rule.get("form") == 5 else "all"):
+            rule.pop("share")
 
 
 def shaping_body(cfg: DictConfig, keep: tuple[str, ...] | None = None) -> dict:

@@ -11,7 +11,8 @@ from plasticrl.errors import ConfigError, require
 from plasticrl.runtime.io import load_rule, write_parquet
 from plasticrl.analysis.paper import TABLE4
 from plasticrl.kernels.rule import RuleSettings
-from plasticrl.jobs.common import Job, Result, make_simulator, rule_settings, run_test_phase, summary_line, test_spec
+from plasticrl.jobs.common import (Job, Result, genome_size, make_simulator, rule_settings, run_test_phase, summary_line,
+                                   test_spec)
 
 
 def paper_weights(task_name: str, rule: RuleSettings) -> np.ndarray:
@@ -33,7 +34,8 @@ def rule_weights(cfg: DictConfig, task: Task, rule: RuleSettings) -> tuple[np.nd
     else:
         from plasticrl.zoo import resolve
 
-        w, label = load_rule(str(resolve(src)), rule.form, rule.window, n_synapses=task.n_synapses), "rule_file"
+        w, label = load_rule(str(resolve(src)), rule.form, rule.window, n_synapses=task.n_synapses,
+                             n_weights=genome_size(task, rule)), "rule_file"
     return w, str(cfg.agent.label or label)
 
 

@@ -80,9 +80,9 @@ ABCD_NAMES = ["A", "B", "C", "eta", "D"]  # HebbianMetaLearning's ABCD_lr order:
 N_ABCD = len(ABCD_NAMES)
 MODULATION_NAMES = {"none": 0, "reward": 1}
 NORMALISE_NAMES = {"none": 0, "max_abs": 1}
-FORMS = (1, 2, 3, 4, 5)
+FORMS = (0, 1, 2, 3, 4, 5)  # 0: static (no plasticity: the genome is the policy's weights; the deep path only)
 #: the group file of each form (rule=<name>); forms 4/5 also name their modulation
-FORM_RULE_NAMES = {1: "eq1", 2: "eq2", 3: "eq3", 4: "abcd or abcd_mod", 5: "abcd_synapse"}
+FORM_RULE_NAMES = {0: "static", 1: "eq1", 2: "eq2", 3: "eq3", 4: "abcd or abcd_mod", 5: "abcd_synapse"}
 
 
 def rule_input_names(form: int, window: int = 1, n_synapses: int | None = None) -> list[str]:
@@ -94,6 +94,10 @@ def rule_input_names(form: int, window: int = 1, n_synapses: int | None = None) 
         if n_synapses is None:
             raise ValueError("rule form 5 (abcd_synapse) has 5 weights per synapse: give n_synapses")
         return [f"s{i}.{c}" for i in range(int(n_synapses)) for c in ABCD_NAMES]
+    if form == 0:
+        if n_synapses is None:
+            raise ValueError("rule form 0 (static) is the policy's weights: give n_synapses")
+        return [f"w{i}" for i in range(int(n_synapses))]
     if form == 3:
         return ["pre", "post", "theta", "r", "bias", "out"]
     if form == 2:
@@ -134,7 +138,7 @@ class RuleSettings:
     normalise: str = "none"  # none | max_abs (W / max|W| after every step: Najarro & Risi's; the ABCD files' default)
 
     def __post_init__(self):
-        require(self.form in FORMS, "rule.form", f"must be 1, 2, 3 (Eq. 1/2/3), 4 (ABCD shared) or 5 (ABCD per synapse), got {self.form!r}")
+        require(self.form in FORMS, "rule.form", f"must be 0 (static), 1, 2, 3 (Eq. 1/2/3), 4 (ABCD shared) or 5 (ABCD per synapse), got {self.form!r}")
         require(self.modulation in MODULATION_NAMES, "rule.modulation", f"must be one of {list(MODULATION_NAMES)}, got {self.modulation!r}")
         require(self.normalise in NORMALISE_NAMES, "rule.normalise", f"must be one of {list(NORMALISE_NAMES)}, got {self.normalise!r}")
         require(self.form >= 4 or self.modulation == "none", "rule.modulation",
@@ -163,6 +167,7 @@ class RuleSettings:
         """The genome's length; form 5's depends on the task (:meth:`size`), so it is refused here."""
         require(self.form != 5, "rule", "abcd_synapse has 5 weights per policy synapse, so its genome's length depends on "
                                         "the task; it runs on one task at a time")
+        require(self.form != 0, "rule", "rule=static's genome is the policy's weights, so its length depends on the task")
         return rule_size(self.form, self.window)
 
     def size(self, n_synapses: int) -> int:

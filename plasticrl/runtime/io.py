@@ -151,11 +151,12 @@ def save_rule(path: Path, weights: np.ndarray, form: int, window: int, n_synapse
     return write_text(path, json.dumps(body, indent=2) + "\n")
 
 
-def load_rule(path: str, form: int, window: int, key: str = "agent.weights", n_synapses: int | None = None) -> np.ndarray:
-    """Load a rule file saved by :func:`save_rule`, checking it fits the configured rule form (and, for form 5, the
-    task's ``n_synapses``)."""
+def load_rule(path: str, form: int, window: int, key: str = "agent.weights", n_synapses: int | None = None,
+              n_weights: int | None = None) -> np.ndarray:
+    """Load a rule file saved by :func:`save_rule`, checking it fits the configured rule form (and, for forms 0 and 5,
+    the task's ``n_synapses``; ``n_weights``: the genome's length where the policy's shape sets it, a deep one's)."""
     p = Path(path)
-    if form == 5 and n_synapses is None:
+    if form in (0, 5) and n_synapses is None:
         raise ConfigError(key, "an abcd_synapse rule has 5 weights per synapse of the task it was evolved on; it is "
                                "tested on that task only (agent=rule, agent=evolve)")
     if not p.is_file():
@@ -169,9 +170,9 @@ def load_rule(path: str, form: int, window: int, key: str = "agent.weights", n_s
     if form_saved != form:
         raise ConfigError(key, f"{str(p)!r} is a rule of form {form_saved}; the run is configured for form {form} "
                                f"(set rule={FORM_RULE_NAMES.get(form_saved, form_saved)})")
-    n = len(rule_input_names(form, window, n_synapses))
+    n = int(n_weights) if n_weights is not None else len(rule_input_names(form, window, n_synapses))
     if weights.ndim != 1 or weights.shape[0] != n:
-        on = f" on a policy of {n_synapses} synapses" if form == 5 else ""
+        on = f" on a policy of {n_synapses} synapses" if form in (0, 5) or n_weights is not None else ""
         raise ConfigError(key, f"{str(p)!r} holds {weights.size} weights; rule form {form} (window {window}) needs {n}{on}")
     if not np.all(np.isfinite(weights)):
         raise ConfigError(key, f"{str(p)!r} holds non-finite weights")

@@ -6,3 +6,4 @@ defaults: [abcd]
 name: abcd_synapse
 form: 5
 modulation: reward
+share: synapse               # one coefficient set per synapse

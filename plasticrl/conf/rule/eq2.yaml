@@ -2,3 +2,4 @@
 defaults: [eq3]
 name: eq2
 form: 2
+share: all                   # all: one rule for every synapse (the paper) | layer: one per layer of a deep policy (task=gym)

@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 CLI    := $(VENV)/bin/plasticrl
 STAMP  := $(VENV)/.installed
 
-.PHONY: install lint run test test-slow rules bench-quick bench reproduce reproduce-quick study report clean
+.PHONY: install lint run test test-slow rules bench-quick bench reproduce reproduce-quick study continuous report clean
 
 install: $(STAMP)
 
@@ -51,6 +51,13 @@ reproduce: install
 ARGS ?=
 study: install
 	$(CLI) +experiment=study $(ARGS)
+
+# Continuous control (issue 35; docs/continuous.md): the shared Eq. 3 rule, per-synapse ABCD and a static network on
+# Pendulum-v1 and MuJoCo's HalfCheetah-v5 (the mujoco extra, in .[dev]), 3 seeds, each tested on the training body and
+# a changed one; resumable. Then the cells, U-tests and the lifetime figure in outputs/continuous/.
+continuous: install
+	PATH="$(abspath $(VENV))/bin:$$PATH" bash docs/results/continuous/commands.sh
+	$(PY) -m plasticrl.report continuous outputs/continuous
 
 # Redraw every generated table of the docs from the committed summaries in docs/results/ (no simulation);
 # with DIR=<run or sweep folder>, also that folder's report.md, tables and figures from its parquet files.

@@ -11,6 +11,7 @@
     python -m plasticrl.report families ROOT [--out O] [--figure F.png]
                                                          the families grid's cells.csv, curves.csv, table and figure
     python -m plasticrl.report protocol ROOT [--out O]   issue 34's grid (selection x CoSyNe scheme): cells.csv, protocol.md
+    python -m plasticrl.report continuous ROOT [--out O] issue 35's grid (rule kinds on continuous control): cells.csv, continuous.md
 
 ``redraw`` may be named too (``python -m plasticrl.report redraw DIR``). A bad folder is a one-line error
 (exit 2).
@@ -22,7 +23,7 @@ from pathlib import Path
 
 from plasticrl.errors import ConfigError
 
-COMMANDS = ("redraw", "docs", "study", "general", "families", "protocol")
+COMMANDS = ("redraw", "docs", "study", "general", "families", "protocol", "continuous")
 
 
 def _redraw(args, argv) -> int:
@@ -89,6 +90,13 @@ def _protocol(args, argv) -> int:
     return 0
 
 
+def _continuous(args, argv) -> int:
+    from plasticrl.report.continuous import write_continuous
+
+    print(f"wrote {write_continuous(Path(args.root), Path(args.out) if args.out else None, draw=not args.no_figures)}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m plasticrl.report", description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog="\n".join(__doc__.splitlines()[2:]))
@@ -122,6 +130,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("root", help="the grid's folder (<task>/<scheme>_<select>/s<seed>/ run folders)")
     p.add_argument("--out", help="where cells.csv and protocol.md go (default: ROOT)")
     p.set_defaults(run=_protocol)
+    p = sub.add_parser("continuous", help="issue 35's grid: rule kinds on continuous control, training and changed bodies")
+    p.add_argument("root", help="the grid's folder (<env>/<rule>/s<seed>/ run folders, each with its ood/ test)")
+    p.add_argument("--out", help="where cells.csv, curves.csv, continuous.md and lifetime.png go (default: ROOT)")
+    p.add_argument("--no-figures", action="store_true", help="leave the figure out")
+    p.set_defaults(run=_continuous)
     return ap
 
 

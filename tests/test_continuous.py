@@ -1,5 +1,6 @@
-"""MuJoCo through gymnasium (the ``mujoco`` extra) and ``task.variant``, a body the rule never trained on (issue 35).
-Skipped where the extra is not installed; the one-line error without it is tested either way."""
+"""Continuous control (issue 35): the continuous classics and MuJoCo through gymnasium (the ``mujoco`` extra), and
+``task.variant``, a body the rule never trained on. An env whose extra is not installed is skipped; the one-line error
+without it is tested either way."""
 
 import numpy as np
 import pytest
@@ -42,9 +43,13 @@ def test_a_mujoco_id_without_the_extra_says_what_to_install(monkeypatch):
     assert msg.startswith("task.id:") and "pip install 'plasticrl[mujoco]'" in msg and "\n" not in msg
 
 
-@needs_mujoco
-@pytest.mark.parametrize("env_id", ["HalfCheetah-v5", "Hopper-v5", "Ant-v5"])
-def test_mujoco_envs_run_on_a_deep_plastic_policy(env_id):
+@pytest.mark.parametrize("env_id", ["HalfCheetah-v5", "Hopper-v5", "Ant-v5", "Pendulum-v1", "MountainCarContinuous-v0",
+                                    "LunarLanderContinuous-v3", "BipedalWalker-v3"])
+def test_continuous_envs_run_on_a_deep_plastic_policy(env_id):
+    try:
+        gymnasium.make(env_id).close()
+    except gymnasium.error.DependencyNotInstalled as err:
+        pytest.skip(str(err).splitlines()[0])
     cfg, task = task_of(f"task.id={env_id}", "task.max_steps=20", "policy.hidden=[8]", "policy.init=normal", "task.clip=10")
     sim = make_simulator(cfg, task)
     assert task.box and task.n_actions == gymnasium.make(env_id).action_space.shape[0]
@@ -89,3 +94,44 @@ def test_a_bad_variant_is_one_line_naming_the_key(variant, key):
     with pytest.raises(ConfigError) as err:
         prepare(compose_job(["task=gym", "task.id=HalfCheetah-v5", f"task.variant={variant}"]))
     assert str(err.value).startswith(key + ":") and "\n" not in str(err.value)
+
+
+def test_the_continuous_report_summarises_its_cells_from_the_run_tables(tmp_path):
+    """Two tiny cells run as commands.sh runs them (evolve, then agent=rule on a changed Pendulum); the report's
+    medians are recomputed here from the online tables."""
+    import pandas as pd
+
+    from plasticrl.api import run_config
+    from plasticrl.report.continuous import write_continuous
+
+    tiny = ["+experiment=continuous", "task.id=Pendulum-v1", "policy.hidden=[4]", "task.max_steps=20", "optimizer.population=4",
+            "evolution.generations=1", "evaluation.trials=3", "threads=1", "evaluation.progress=false"]
+    root = tmp_path / "grid"
+    for rule in ("eq3", "static"):
+        d = root / "Pendulum-v1" / rule / "s0"
+        run_config(compose_job([*tiny, f"rule={rule}"]), d)
+        run_config(compose_job([*tiny, f"rule={rule}", "agent=rule", f"agent.weights={d / 'rule_final.json'}",
+                                "agent.label=rule_final", "+task.kwargs.g=12.0"]), d / "ood")
+        for sub in (d, d / "ood"):  # Hydra's own record of the run (the CLI writes it; run_config does not)
+            (sub / ".hydra").mkdir()
+            (sub / ".hydra" / "overrides.yaml").write_text("- rule=" + rule + "\n")
+    (root / "Pendulum-v1" / "eq3" / "s0" / ".hydra" / "config.yaml").write_text(
+        "task: {name: '${.id}', id: Pendulum-v1, max_steps: 20, fitness: {trials: 1, episodes: 3, last: 1}}\n"
+        "rule: {name: eq3}\noptimizer: {name: openai_es, population: 4}\nevolution: {generations: 1}\n"
+        "evaluation: {last: 1}\nseed: 0\n")
+    (root / "Pendulum-v1" / "static" / "s0" / ".hydra" / "config.yaml").write_text(
+        (root / "Pendulum-v1" / "eq3" / "s0" / ".hydra" / "config.yaml").read_text().replace("name: eq3", "name: static"))
+    for rule in ("eq3", "static"):
+        (root / "Pendulum-v1" / rule / "s0" / "ood" / ".hydra" / "config.yaml").write_text("task: {kwargs: {g: 12.0}}\n")
+    write_continuous(root, tmp_path / "out", draw=False)
+    cells = pd.read_csv(tmp_path / "out" / "cells.csv")
+    assert list(cells["rule"]) == ["eq3", "static"] and set(cells["task"]) == {"Pendulum-v1"}
+    for _, row in cells.iterrows():
+        d = root / "Pendulum-v1" / row["rule"] / "s0"
+        for col, path in (("test_median", d / "online.parquet"), ("ood_median", d / "ood" / "online.parquet")):
+            df = pd.read_parquet(path)
+            df = df[df["agent"] == "rule_final"]
+            last = df[df["episode"] == df["episode"].max()]
+            assert row[col] == pytest.approx(float(np.median(last["return"])), rel=1e-12)
+        assert row["genome"] == (6 if row["rule"] == "eq3" else (3 + 1) * 4 + (4 + 1 + 1) * 1)  # static: [3, 4, 1], recurrent
+    assert "U-test" in (tmp_path / "out" / "continuous.md").read_text()

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Issue 35's grid (docs/continuous.md): each cell evolves a rule (or a static network) with OpenAI-ES at the budget of
+# conf/experiment/continuous.yaml, tests it on the training body (the evolve run's test phase) and on a changed one
+# (agent=rule with task.variant, or Pendulum's gravity), every test from random starting weights. Resumable: a finished
+# run is skipped. Then: python -m plasticrl.report continuous outputs/continuous --out docs/results/continuous
+set -u
+PL="python -m plasticrl.cli"
+OUT=${OUT:-outputs/continuous}
+cell() {  # env rule seed
+  local env=$1 rule=$2 seed=$3 extra ood
+  if [ "$env" = HalfCheetah-v5 ]; then
+    extra=""; ood="task.variant={actuator_gear:{bfoot:0.0}}"
+  else
+    extra="task.id=$env policy.hidden=[32]"; ood="+task.kwargs.g=12.0"
+  fi
+  local dir=$OUT/$env/$rule/s$seed
+  mkdir -p $(dirname $dir)
+  [ -f $dir/online.parquet ] || $PL +experiment=continuous $extra rule=$rule seed=$seed threads=1 evaluation.progress=false \
+      hydra.run.dir=$dir > $dir.log 2>&1
+  [ -f $dir/ood/online.parquet ] || $PL +experiment=continuous $extra rule=$rule seed=$seed threads=1 evaluation.progress=false \
+      agent=rule agent.weights=$dir/rule_final.json agent.label=rule_final "$ood" hydra.run.dir=$dir/ood > $dir.ood.log 2>&1
+  echo "$(date +%T) $env $rule s$seed"
+}
+for env in Pendulum-v1 HalfCheetah-v5; do
+  for seed in 0 1 2; do
+    for rule in eq3 abcd_synapse static; do
+      cell $env $rule $seed
+    done
+  done
+done

@@ -14,3 +14,10 @@ for seed in 0 1 2 3 4; do
     done
   done
 done
+
+# Run 2 (session 17): cart pole and the NS mountain car under validated + cosyne11, seeds 0-2, from a worktree of
+# bbdc9b2, two at a time, one thread each, nice 19; the cart pole rows of cells.csv (NS: in flight). Each:
+#   plasticrl task=$task optimizer.scheme=cosyne11 evolution.select=validated seed=$seed threads=1 \
+#       evaluation.progress=false hydra.run.dir=outputs/issue34/$task/cosyne11_validated/s$seed
+# cells.csv and protocol.md: python -m plasticrl.report protocol ROOT --out docs/results/protocol, ROOT holding
+# mountain_car/, acrobot/ (run 1) and cart_pole/ (run 2).

@@ -97,9 +97,10 @@ def summarise(root: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
             df = read_table(path)
             df = df[df["agent"].astype(str) == "rule_final"]
             for ep, g in df.groupby("episode", sort=True):
-                curves.append(dict(task=_task_name(cfg), rule=str(cfg["rule"]["name"]), seed=int(cfg["seed"]),
+                curves.append(dict(task=_task_name(cfg), rule=str(cfg["rule"]["name"]), optimizer=str(cfg["optimizer"]["name"]),
+                                   seed=int(cfg["seed"]),
                                    body=body, episode=int(ep), mean_return=float(g["return"].mean())))
-    cells = cells.sort_values(["task", "rule", "seed"], kind="stable").reset_index(drop=True)
+    cells = cells.sort_values(["task", "rule", "optimizer", "seed"], kind="stable").reset_index(drop=True)
     return cells, pd.DataFrame(curves)
 
 
@@ -108,12 +109,12 @@ def _f(v) -> str:
 
 
 def cells_table(cells: pd.DataFrame) -> str:
-    lines = ["| env | rule | seeds | genome | test: median over seeds [min, max] | changed body | Gen 0 rule | "
+    lines = ["| env | rule | optimizer | seeds | genome | test: median over seeds [min, max] | changed body | Gen 0 rule | "
              "training fitness | evaluations | env steps | training wall (s) |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for (task, rule), g in cells.groupby(["task", "rule"], sort=False):
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (task, rule, opt), g in cells.groupby(["task", "rule", "optimizer"], sort=False):
         t, o = g["test_median"], g["ood_median"]
-        lines.append(f"| {task} | {rule} | {len(g)} | {int(g['genome'].iloc[0]):,} | {_f(t.median())} [{_f(t.min())}, "
+        lines.append(f"| {task} | {rule} | {opt} | {len(g)} | {int(g['genome'].iloc[0]):,} | {_f(t.median())} [{_f(t.min())}, "
                      f"{_f(t.max())}] | {_f(o.median())} [{_f(o.min())}, {_f(o.max())}] | {_f(g['gen0_median'].median())} | "
                      f"{_f(g['train_fitness'].median())} | {int(g['train_evaluations'].median()):,} | "
                      f"{int(g['train_env_steps'].median()):,} | {g['train_wall_s'].median():.0f} |")
@@ -121,16 +122,18 @@ def cells_table(cells: pd.DataFrame) -> str:
 
 
 def u_tests(cells: pd.DataFrame) -> str:
-    """Between every two rule kinds per env and body: the seeds' ``test_median`` (``ood_median``) values,
+    """Between every two cells (rule / optimizer) per env and body: the seeds' ``test_median`` (``ood_median``) values,
     two-sided Mann-Whitney U (3 seeds a side: 0.1 is the smallest p it can give)."""
     lines = ["| env | body | a | b | median a | median b | seeds a / b | U-test p |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    cells = cells.assign(kind=cells["rule"] + " / " + cells["optimizer"])
+    order = {k: i for i, k in enumerate(RULE_KINDS)}
     for task, t in cells.groupby("task", sort=False):
-        kinds = [k for k in RULE_KINDS if k in set(t["rule"])] + sorted(set(t["rule"]) - set(RULE_KINDS))
+        kinds = sorted(set(t["kind"]), key=lambda k: (k.split(" / ")[1] != "openai_es", order.get(k.split(" / ")[0], 9), k))
         for body, col in (("training", "test_median"), ("changed", "ood_median")):
             for i, a in enumerate(kinds):
                 for b in kinds[i + 1:]:
-                    x = t[t["rule"] == a][col].dropna().to_numpy(float)
-                    y = t[t["rule"] == b][col].dropna().to_numpy(float)
+                    x = t[t["kind"] == a][col].dropna().to_numpy(float)
+                    y = t[t["kind"] == b][col].dropna().to_numpy(float)
                     if x.size and y.size:
                         p = mann_whitney(x, y)[1]
                         lines.append(f"| {task} | {body} | {a} | {b} | {_f(np.median(x))} | {_f(np.median(y))} | "
@@ -149,12 +152,13 @@ def figure(curves: pd.DataFrame, path: Path) -> Path:
     fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
     for ax, task in zip(axes[0], tasks):
         t = curves[curves["task"] == task]
-        for i, (rule, g) in enumerate(t.groupby("rule", sort=True)):
+        for i, ((rule, opt), g) in enumerate(t.groupby(["rule", "optimizer"], sort=True)):
             for body, style in (("training", "-"), ("changed", "--")):
                 b = g[g["body"] == body].groupby("episode")["mean_return"].mean()
                 if len(b):
-                    ax.plot(b.index + 1, b.to_numpy(), style, marker="o", color=f"C{i}", label=f"{rule}, {body} body")
+                    ax.plot(b.index + 1, b.to_numpy(), style, marker="o", color=f"C{i}", label=f"{rule} / {opt}, {body} body")
         ax.set_title(task)
+        ax.set_xticks(sorted(set(t["episode"] + 1)))
         ax.set_xlabel("episode of the lifetime")
         ax.set_ylabel("return (mean over test trials and seeds)")
         ax.legend(fontsize=7)

@@ -6,20 +6,21 @@
 set -u
 PL="python -m plasticrl.cli"
 OUT=${OUT:-outputs/continuous}
-cell() {  # env rule seed
-  local env=$1 rule=$2 seed=$3 extra ood
+cell() {  # env rule seed [optimizer: another than the experiment's OpenAI-ES]
+  local env=$1 rule=$2 seed=$3 opt=${4:-} extra ood
   if [ "$env" = HalfCheetah-v5 ]; then
     extra=""; ood="task.variant={actuator_gear:{bfoot:0.0}}"
   else
     extra="task.id=$env policy.hidden=[32]"; ood="+task.kwargs.g=12.0"
   fi
   local dir=$OUT/$env/$rule/s$seed
+  if [ -n "$opt" ]; then extra="$extra optimizer=$opt"; dir=$OUT/$env/$rule.$opt/s$seed; fi
   mkdir -p $(dirname $dir)
   [ -f $dir/online.parquet ] || $PL +experiment=continuous $extra rule=$rule seed=$seed threads=1 evaluation.progress=false \
       hydra.run.dir=$dir > $dir.log 2>&1
   [ -f $dir/ood/online.parquet ] || $PL +experiment=continuous $extra rule=$rule seed=$seed threads=1 evaluation.progress=false \
       agent=rule agent.weights=$dir/rule_final.json agent.label=rule_final "$ood" hydra.run.dir=$dir/ood > $dir.ood.log 2>&1
-  echo "$(date +%T) $env $rule s$seed"
+  echo "$(date +%T) $env $rule $opt s$seed"
 }
 for env in Pendulum-v1 HalfCheetah-v5; do
   for seed in 0 1 2; do
@@ -27,4 +28,9 @@ for env in Pendulum-v1 HalfCheetah-v5; do
       cell $env $rule $seed
     done
   done
+done
+# A second optimiser where the budget allows: the paper's shared rule under the paper's CoSyNe (6 weights), the same
+# 960 evaluations (population 32 x 30 generations).
+for seed in 0 1 2; do
+  cell HalfCheetah-v5 eq3 $seed cosyne
 done

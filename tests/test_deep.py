@@ -140,6 +140,18 @@ def test_plastic_agent_in_ones_own_loop_equals_the_engines_rollout_on_pendulum()
     np.testing.assert_array_equal(agent.policy_weights, ro.final_weights[0, 0])
 
 
+def test_the_deep_simulator_pickles_and_gives_the_same_numbers(tmp_path):
+    """Ray ships the simulator to its workers: a pickled copy runs the same trials to the same numbers."""
+    import pickle
+
+    sim = simulator("task.id=Pendulum-v1", "policy.hidden=[4]", "policy.init=uniform", "task.max_steps=30", "rule=abcd_synapse")
+    w = np.random.default_rng(1).normal(0.0, 0.1, (2, sim.n_weights))
+    a = sim.run(w, 2, 2, seed=3)
+    b = pickle.loads(pickle.dumps(sim)).run(w, 2, 2, seed=3)
+    np.testing.assert_array_equal(a.returns, b.returns)
+    np.testing.assert_array_equal(a.final_weights, b.final_weights)
+
+
 def test_random_starts_are_the_trials_own_whatever_the_batch():
     d = DeepSettings(hidden=(4,), init="normal", init_scale=0.2)
     n = make_layout(3, 2, (4,)).n_weights

@@ -160,9 +160,10 @@ class DeepSimulator(GymSimulator):
         self.env_s = 0.0
         self.wall_s = 0.0
         d = task.deep
-        self._kernel = deep_kernel(int(rule.form), SHARE_NAMES[d.share], bool(task.box), ARGMAX_NAMES[rule.argmax],
-                                   OUTPUT_NAMES[rule.output], PRE_NAMES[rule.recurrent_pre], RESET_NAMES[rule.state_reset],
-                                   rule.modulation == "reward", rule.normalise == "max_abs")
+        # the kernel's switches, not the compiled kernel: the simulator pickles (Ray ships it), a numba closure does not
+        self._switches = (int(rule.form), SHARE_NAMES[d.share], bool(task.box), ARGMAX_NAMES[rule.argmax],
+                          OUTPUT_NAMES[rule.output], PRE_NAMES[rule.recurrent_pre], RESET_NAMES[rule.state_reset],
+                          rule.modulation == "reward", rule.normalise == "max_abs")
 
     def _new_state(self, W, job_row, job_rule, job_trial, seed):
         s64 = np.uint64(int(seed) % 2**64)
@@ -177,7 +178,7 @@ class DeepSimulator(GymSimulator):
         high = task.action_high if task.box else np.zeros(A)
         args = (lay.lay, lay.rows, lay.cols, lay.s_off, self.rule.reset_policy_state, task.obs_idx, task.obs_center, task.obs_half,
                 task.reward_scale, W, job_row, S)
-        kernel = self._kernel
+        kernel = deep_kernel(*self._switches)
 
         def step(live, obs, reward, learn, ended, begin, obs_start):
             kernel(*args, live, obs, reward, learn, ended, begin, obs_start, scripts, n_scripts, logs, low, high, actions, box_actions)

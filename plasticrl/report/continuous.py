@@ -26,7 +26,7 @@ from plasticrl.report.common import write_csv, write_markdown
 from plasticrl.report.protocol import _yaml
 from plasticrl.runtime.io import read_table
 
-CELL_COLUMNS = ("task", "rule", "optimizer", "seed", "test_median", "ood_median", "test_mean", "ood_mean", "gen0_median",
+CELL_COLUMNS = ("task", "rule", "optimizer", "select", "seed", "test_median", "ood_median", "test_mean", "ood_mean", "gen0_median",
                 "train_fitness", "genome", "synapses", "population", "generations", "lifetime_episodes", "max_steps",
                 "train_evaluations", "train_env_steps", "train_wall_s", "test_trials", "variant", "command")
 RULE_KINDS = ("eq3", "abcd_synapse", "static")
@@ -65,7 +65,7 @@ def cell_row(run: Path) -> dict:
     fit = cfg["task"]["fitness"]
     return dict(
         task=_task_name(cfg), rule=str(cfg["rule"]["name"]), optimizer=str(cfg["optimizer"]["name"]),
-        seed=int(cfg.get("seed", 0)), test_median=med(test), ood_median=med(ood), test_mean=float(test.mean()),
+        select=str((cfg.get("evolution") or {}).get("select", "best_ever")), seed=int(cfg.get("seed", 0)), test_median=med(test), ood_median=med(ood), test_mean=float(test.mean()),
         ood_mean=float(ood.mean()) if ood.size else np.nan, gen0_median=med(gen0), train_fitness=float(final["fitness"]),
         genome=len(final["weights"]), synapses=int(final.get("n_synapses") or 0),
         population=int(cfg["optimizer"]["population"]), generations=int(cfg["evolution"]["generations"]),
@@ -97,10 +97,12 @@ def summarise(root: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
             df = read_table(path)
             df = df[df["agent"].astype(str) == "rule_final"]
             for ep, g in df.groupby("episode", sort=True):
-                curves.append(dict(task=_task_name(cfg), rule=str(cfg["rule"]["name"]), optimizer=str(cfg["optimizer"]["name"]),
+                curves.append(dict(task=_task_name(cfg), rule=str(cfg["rule"]["name"]),
+                                   optimizer=str(cfg["optimizer"]["name"]) + ("" if (cfg.get("evolution") or {}).get(
+                                       "select", "best_ever") == "best_ever" else ", validated"),
                                    seed=int(cfg["seed"]),
                                    body=body, episode=int(ep), mean_return=float(g["return"].mean())))
-    cells = cells.sort_values(["task", "rule", "optimizer", "seed"], kind="stable").reset_index(drop=True)
+    cells = cells.sort_values(["task", "rule", "optimizer", "select", "seed"], kind="stable").reset_index(drop=True)
     return cells, pd.DataFrame(curves)
 
 
@@ -109,12 +111,12 @@ def _f(v) -> str:
 
 
 def cells_table(cells: pd.DataFrame) -> str:
-    lines = ["| env | rule | optimizer | seeds | genome | test: median over seeds [min, max] | changed body | Gen 0 rule | "
+    lines = ["| env | rule | optimizer | final rule | seeds | genome | test: median over seeds [min, max] | changed body | Gen 0 rule | "
              "training fitness | evaluations | env steps | training wall (s) |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for (task, rule, opt), g in cells.groupby(["task", "rule", "optimizer"], sort=False):
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for (task, rule, opt, select), g in cells.groupby(["task", "rule", "optimizer", "select"], sort=False):
         t, o = g["test_median"], g["ood_median"]
-        lines.append(f"| {task} | {rule} | {opt} | {len(g)} | {int(g['genome'].iloc[0]):,} | {_f(t.median())} [{_f(t.min())}, "
+        lines.append(f"| {task} | {rule} | {opt} | {select} | {len(g)} | {int(g['genome'].iloc[0]):,} | {_f(t.median())} [{_f(t.min())}, "
                      f"{_f(t.max())}] | {_f(o.median())} [{_f(o.min())}, {_f(o.max())}] | {_f(g['gen0_median'].median())} | "
                      f"{_f(g['train_fitness'].median())} | {int(g['train_evaluations'].median()):,} | "
                      f"{int(g['train_env_steps'].median()):,} | {g['train_wall_s'].median():.0f} |")
@@ -125,10 +127,11 @@ def u_tests(cells: pd.DataFrame) -> str:
     """Between every two cells (rule / optimizer) per env and body: the seeds' ``test_median`` (``ood_median``) values,
     two-sided Mann-Whitney U (3 seeds a side: 0.1 is the smallest p it can give)."""
     lines = ["| env | body | a | b | median a | median b | seeds a / b | U-test p |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    cells = cells.assign(kind=cells["rule"] + " / " + cells["optimizer"])
+    cells = cells.assign(kind=cells["rule"] + " / " + cells["optimizer"] + " / " + cells["select"])
     order = {k: i for i, k in enumerate(RULE_KINDS)}
+    rank = lambda k: (k.split(" / ")[1:] != ["openai_es", "best_ever"], k.split(" / ")[1:], order.get(k.split(" / ")[0], 9))  # noqa: E731
     for task, t in cells.groupby("task", sort=False):
-        kinds = sorted(set(t["kind"]), key=lambda k: (k.split(" / ")[1] != "openai_es", order.get(k.split(" / ")[0], 9), k))
+        kinds = sorted(set(t["kind"]), key=rank)
         for body, col in (("training", "test_median"), ("changed", "ood_median")):
             for i, a in enumerate(kinds):
                 for b in kinds[i + 1:]:

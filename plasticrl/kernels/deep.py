@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from plasticrl.kernels.envs.core import observe
-from plasticrl.kernels.policy import act, policy_forward
+from plasticrl.kernels.policy import act, layer_order, policy_forward
 from plasticrl.kernels.rule import RESET_EPISODE, RESET_STEP, RESET_SYNAPSE, normalise_max_abs, presynaptic, sweep_abcd, sweep_eq3
 
 FORM_STATIC = 0
@@ -48,20 +48,6 @@ DEEP_FORMS = (0, 3, 4, 5)
 N_FORM = {3: 6, 4: 5}  # a shared rule's weights
 #: columns of a layout row: inputs, outputs, feed columns (before the bias), weight offset, input offset, output offset
 N_IN, N_OUT, N_FEED, W_OFF, X_OFF, H_OFF = range(6)
-
-
-def layer_order(n_feed: int, n_recur: int, n_out: int, major: str = "input", bias: str = "last") -> np.ndarray:
-    """Flat indices ``j * n_in + k`` of one layer's synapses in the order the rule visits them, ``n_in = n_feed + 1
-    + n_recur`` (columns: feed, bias, recurrent). With ``n_recur = n_out`` it is
-    :func:`plasticrl.kernels.policy.synapse_order`'s order of the paper's layer."""
-    n_in = n_feed + 1 + n_recur
-    cols = list(range(n_feed)) + list(range(n_feed + 1, n_in))
-    cols = cols + [n_feed] if bias == "last" else [n_feed] + cols
-    if major == "output":
-        order = [j * n_in + k for j in range(n_out) for k in cols]
-    else:
-        order = [j * n_in + k for k in cols for j in range(n_out)]
-    return np.asarray(order, dtype=np.int64)
 
 
 class Layout(NamedTuple):

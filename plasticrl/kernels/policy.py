@@ -36,9 +36,15 @@ def synapse_order(obs_dim: int, n_out: int, major: str = "output", bias: str = "
     of input 0, then input 1, .... Within that, observations, then recurrent inputs; the bias synapse
     ``bias="last"`` (default) or ``"first"``.
     """
-    n_in = obs_dim + 1 + n_out
-    cols = list(range(obs_dim)) + list(range(obs_dim + 1, n_in))
-    cols = cols + [obs_dim] if bias == "last" else [obs_dim] + cols
+    return layer_order(obs_dim, n_out, n_out, major, bias)
+
+
+def layer_order(n_feed: int, n_recur: int, n_out: int, major: str = "output", bias: str = "last") -> np.ndarray:
+    """:func:`synapse_order` of any layer (:mod:`plasticrl.kernels.deep`): ``n_in = n_feed + 1 + n_recur`` columns
+    (feed, bias, recurrent), ``n_out`` rows; the paper's layer has ``n_recur = n_out``."""
+    n_in = n_feed + 1 + n_recur
+    cols = list(range(n_feed)) + list(range(n_feed + 1, n_in))
+    cols = cols + [n_feed] if bias == "last" else [n_feed] + cols
     if major == "output":
         order = [j * n_in + k for j in range(n_out) for k in cols]
     else:

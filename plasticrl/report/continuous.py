@@ -124,8 +124,9 @@ def cells_table(cells: pd.DataFrame) -> str:
 
 
 def u_tests(cells: pd.DataFrame) -> str:
-    """Between every two cells (rule / optimizer) per env and body: the seeds' ``test_median`` (``ood_median``) values,
-    two-sided Mann-Whitney U (3 seeds a side: 0.1 is the smallest p it can give)."""
+    """Between two cells that differ in one factor (the rule kind, the optimiser or the final rule's selection), per env
+    and body: the seeds' ``test_median`` (``ood_median``) values, two-sided Mann-Whitney U (3 seeds a side: 0.1 is the
+    smallest p it can give)."""
     lines = ["| env | body | a | b | median a | median b | seeds a / b | U-test p |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     cells = cells.assign(kind=cells["rule"] + " / " + cells["optimizer"] + " / " + cells["select"])
     order = {k: i for i, k in enumerate(RULE_KINDS)}
@@ -135,6 +136,8 @@ def u_tests(cells: pd.DataFrame) -> str:
         for body, col in (("training", "test_median"), ("changed", "ood_median")):
             for i, a in enumerate(kinds):
                 for b in kinds[i + 1:]:
+                    if sum(u != v for u, v in zip(a.split(" / "), b.split(" / "))) != 1:
+                        continue
                     x = t[t["kind"] == a][col].dropna().to_numpy(float)
                     y = t[t["kind"] == b][col].dropna().to_numpy(float)
                     if x.size and y.size:
@@ -152,7 +155,7 @@ def figure(curves: pd.DataFrame, path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     tasks = list(dict.fromkeys(curves["task"]))
-    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(tasks), figsize=(6 * len(tasks), 5.6), squeeze=False)
     for ax, task in zip(axes[0], tasks):
         t = curves[curves["task"] == task]
         for i, ((rule, opt), g) in enumerate(t.groupby(["rule", "optimizer"], sort=True)):
@@ -164,7 +167,7 @@ def figure(curves: pd.DataFrame, path: Path) -> Path:
         ax.set_xticks(sorted(set(t["episode"] + 1)))
         ax.set_xlabel("episode of the lifetime")
         ax.set_ylabel("return (mean over test trials and seeds)")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=6.5, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -184,7 +187,7 @@ def write_continuous(root: Path, out: Path | None = None, draw: bool = True) -> 
             "`docs/results/continuous/commands.sh`). Test values are each test trial's return over the last "
             "`evaluation.last` episodes of its lifetime, from random starting weights; `test` / `changed body`: the "
             "median over a cell's trials, then over seeds.", "", cells_table(cells), "",
-            "## Between rule kinds (Mann-Whitney U across seeds)", "", u_tests(cells), ""]
+            "## One factor at a time (Mann-Whitney U across seeds)", "", u_tests(cells), ""]
     write_markdown(out / "continuous.md", text)
     if draw and len(curves):
         figure(curves, out / "lifetime.png")

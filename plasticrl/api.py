@@ -84,10 +84,10 @@ def make_task(name: str, observability: str = "partial", config_dir: str | None 
     config_dir="examples/families/conf")``) as the kernels see it; ``overrides`` are keys of the task config
     (``max_steps=500``, ``physics__n_actions=2``)."""
     cfg = compose_job([f"task={name}"], config_dir, **{f"task__{k}": v for k, v in overrides.items()})
-    if name == "gym":
-        from plasticrl.gym.task import build_gym_task
+    if name == "gym":  # with the policy's shape (a Box env runs on the deep policy): as the CLI builds it
+        from plasticrl.jobs.experiment import make_any_task
 
-        return build_gym_task(cfg.task)
+        return make_any_task(cfg)
     return build_task(cfg.task, observability)
 
 

@@ -135,3 +135,11 @@ def test_the_continuous_report_summarises_its_cells_from_the_run_tables(tmp_path
             assert row[col] == pytest.approx(float(np.median(last["return"])), rel=1e-12)
         assert row["genome"] == (6 if row["rule"] == "eq3" else (3 + 1) * 4 + (4 + 1 + 1) * 1)  # static: [3, 4, 1], recurrent
     assert "U-test" in (tmp_path / "out" / "continuous.md").read_text()
+
+
+def test_the_api_makes_a_box_task_as_the_cli_does():
+    from plasticrl.api import make_task
+
+    t = make_task("gym", id="Pendulum-v1")
+    assert t.box and t.n_actions == 1 and t.n_synapses == (3 + 1 + 1) * 1 and t.deep is not None
+    assert make_task("gym", id="CartPole-v1").deep is None  # the paper's policy on a Discrete env: the kernel it had

@@ -1,4 +1,4 @@
-# Any gymnasium environment with a Box observation and Discrete actions (docs/gym.md, docs/semantics.md):
+# Any gymnasium environment with a Box observation and Discrete or Box actions (docs/gym.md, docs/continuous.md, docs/semantics.md):
 #   plasticrl task=gym task.id=CartPole-v1 task.observe=[0,2]
 #   plasticrl task=gym task.id=plasticrl/MountainCar-v0 +task.kwargs.observability=partial   (= task=mountain_car)
 name: ${.id}               # the task's name in the tables and the run directory

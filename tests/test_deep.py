@@ -28,11 +28,13 @@ def simulator(*overrides):
 
 
 def test_one_layer_layout_is_the_papers_synapse_order():
-    for major in ("input", "output"):
-        for bias in ("last", "first"):
-            lay = make_layout(3, 2, (), True, major, bias)
-            order = lay.rows * int(lay.lay[0, 0]) + lay.cols
-            np.testing.assert_array_equal(order, synapse_order(3, 2, major, bias))
+    """Written out by hand for 2 observations and 2 outputs (n_in = 5: obs 0, obs 1, bias, out 0, out 1)."""
+    by_hand = {("input", "last"): [0, 5, 1, 6, 3, 8, 4, 9, 2, 7], ("output", "last"): [0, 1, 3, 4, 2, 5, 6, 8, 9, 7],
+               ("input", "first"): [2, 7, 0, 5, 1, 6, 3, 8, 4, 9], ("output", "first"): [2, 0, 1, 3, 4, 7, 5, 6, 8, 9]}
+    for (major, bias), want in by_hand.items():
+        lay = make_layout(2, 2, (), True, major, bias)
+        np.testing.assert_array_equal(lay.rows * int(lay.lay[0, 0]) + lay.cols, want)
+        np.testing.assert_array_equal(synapse_order(2, 2, major, bias), want)
     lay = make_layout(3, 2, (5, 4), True)
     assert lay.shapes() == [(5, 4), (4, 6), (2, 7)] and lay.n_weights == 5 * 4 + 4 * 6 + 2 * 7
     assert make_layout(3, 2, (5,), False).shapes() == [(5, 4), (2, 6)]

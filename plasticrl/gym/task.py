@@ -33,6 +33,7 @@ Semantics (docs/semantics.md, "Any gymnasium environment"):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
@@ -93,7 +94,7 @@ class GymTask:
     def obs_dim(self) -> int:
         return int(self.obs_idx.shape[0])
 
-    @property
+    @cached_property
     def layout(self):
         """The deep policy's :class:`~plasticrl.kernels.deep.Layout` (the paper's one layer when ``deep`` is None)."""
         from plasticrl.kernels.deep import make_layout

@@ -473,6 +473,8 @@ def interrupted_lines(sig: Interrupted, argv: list[str]) -> list[str]:
 
 def main() -> None:
     argv = sys.argv[1:]
+    SweepSummary.failed = 0  # this command's sweep only (main may be called again in one process)
+    RUNNING.clear()
     with interruptible():
         try:
             precheck(argv)
@@ -483,6 +485,8 @@ def main() -> None:
             end_line()
             print("\n".join(interrupted_lines(sig, argv)), file=sys.stderr)
             exit_now(sig.status)
+        finally:
+            RUNNING.clear()
     if SweepSummary.failed:
         sys.exit(1)
 

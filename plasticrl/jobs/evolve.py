@@ -61,17 +61,37 @@ from plasticrl.engine.simulate import Simulator
 from plasticrl.jobs.common import (Job, Result, genome_size, make_simulator, rule_settings, run_test_phase, summary_line,
                                    test_spec)
 from plasticrl.jobs.identity import config_hash, task_fingerprint
+from plasticrl.kernels.envs.family import outside_module
 
 OPTIMIZERS = {"cosyne": CoSyNe, "cma_cosyne": CMACoSyNe, "cmaes": CMAES, "openai_es": OpenAIES}
 CHECKPOINT = "checkpoint.npz"
 
 
+#: What the evolution loop reads of an optimiser (``plasticrl/optim/__init__.py``; examples/optimizers/ is one).
+PROTOCOL = ("run_generation", "state_dict", "load_state_dict", "generation", "best_f", "best_x")
+
+
 def make_optimizer(ocfg: DictConfig, n_weights: int, rng: np.random.Generator):
-    """The optimiser ``cfg.optimizer`` names (:data:`OPTIMIZERS`); bad values raise ConfigError naming the key."""
-    name = ocfg.name
-    require(name in OPTIMIZERS, "optimizer.name", f"must be one of {list(OPTIMIZERS)}, got {name!r}")
-    settings = {k: v for k, v in OmegaConf.to_container(ocfg, resolve=True).items() if k != "name"}
-    return OPTIMIZERS[name](n_weights, rng, **settings)
+    """The optimiser ``cfg.optimizer`` names: a built-in one (:data:`OPTIMIZERS`), or the class ``Optimizer`` of
+    the module ``optimizer.module`` (a user's, found as a task family is), given every other key as a keyword.
+    Bad values raise ConfigError naming the key."""
+    settings = {k: v for k, v in OmegaConf.to_container(ocfg, resolve=True).items() if k not in ("name", "module")}
+    module = ocfg.get("module")
+    if module is None:
+        name = ocfg.name
+        require(name in OPTIMIZERS, "optimizer.name", f"must be one of {list(OPTIMIZERS)} or name a module in "
+                                                      f"optimizer.module, got {name!r}")
+        return OPTIMIZERS[name](n_weights, rng, **settings)
+    cls = getattr(outside_module(module, "optimizer.module", "optimizer", tuple(OPTIMIZERS)), "Optimizer", None)
+    require(isinstance(cls, type), "optimizer.module", f"module {module!r} has no class Optimizer")
+    try:
+        opt = cls(n_weights, rng, **settings)
+    except TypeError as err:  # a key the class does not take
+        raise ConfigError("optimizer", f"{module}.Optimizer: {err}") from None
+    missing = [a for a in PROTOCOL if not hasattr(opt, a)]
+    require(not missing, "optimizer.module", f"{module}.Optimizer lacks {', '.join(missing)} (the optimiser protocol: "
+                                             f"{', '.join(PROTOCOL)})")
+    return opt
 
 
 class LocalBackend:

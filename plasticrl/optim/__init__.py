@@ -11,6 +11,10 @@
 Each has ``ask()`` / ``tell(fitness)`` over plain numpy arrays and ``state_dict()`` / ``load_state_dict()`` for
 checkpoints; hyper-parameters are validated at construction (bad values raise
 :class:`plasticrl.errors.ConfigError` naming the key, e.g. ``optimizer.population``).
+
+What the evolution loop reads of one (``plasticrl.jobs.evolve.PROTOCOL``): ``run_generation(evaluate)``,
+``generation``, ``best_f``, ``best_x``, ``state_dict()``, ``load_state_dict(d)``. A class with those, named
+``Optimizer`` in a user's module, runs through ``optimizer.module`` (examples/optimizers/, docs/extending.md).
 """
 
 from plasticrl.optim.cmaes import VARIANTS, CMAParams, MinimiseResult, OnePlusOneCMA, minimise, rank_one_update, spawn_generators

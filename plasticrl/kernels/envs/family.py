@@ -159,25 +159,32 @@ def _is_jitted(f) -> bool:
     return isinstance(f, Dispatcher)
 
 
-def load_family(name) -> tuple:
-    """``(family id, module)`` of the family ``name`` (``task.family``): an int id for a built-in family, a
-    :class:`FamilyHandle` for an outside one, whose module is checked here; raises :class:`ConfigError`."""
-    key = "task.family"
+def outside_module(name, key: str, kind: str, builtin=()) -> ModuleType:
+    """The user's module ``name`` (a dotted path) that ``key`` names, found as a task family is: already imported,
+    on ``PYTHONPATH``, or beside a config folder (:func:`add_search_dir`). ``kind`` words the error ("family",
+    "optimizer"); ``builtin`` lists the built-in choices it names beside. Any failure is one :class:`ConfigError`."""
+    known = f"not a built-in one ({', '.join(builtin)})" if builtin else "not a module"
     if not isinstance(name, str) or not name:
-        raise ConfigError(key, f"must be a family name or a dotted module path, got {name!r}")
-    if name in BUILTIN:
-        return BUILTIN[name]
+        raise ConfigError(key, f"must be a {kind} name or a dotted module path, got {name!r}")
     if not all(part.isidentifier() for part in name.split(".")):
-        raise ConfigError(key, f"unknown family {name!r}: not a built-in one ({', '.join(BUILTIN)}) nor a dotted module path")
+        raise ConfigError(key, f"unknown {kind} {name!r}: {known} nor a dotted module path")
     try:
-        module = _module_at(name)
+        return _module_at(name)
     except ModuleNotFoundError as err:
         where = ", ".join(_SEARCH) or "no config folder given"
-        raise ConfigError(key, f"unknown family {name!r}: not a built-in one ({', '.join(BUILTIN)}), and no module "
+        raise ConfigError(key, f"unknown {kind} {name!r}: {known}, and no module "
                                f"{err.name!r} on PYTHONPATH or in the config folders ({where})") from None
     except Exception as err:  # the module itself fails to import
         first = (str(err).strip().splitlines() or [""])[0]
-        raise ConfigError(key, f"the family module {name!r} fails to import: {type(err).__name__}: {first}") from None
+        raise ConfigError(key, f"the {kind} module {name!r} fails to import: {type(err).__name__}: {first}") from None
+
+
+def load_family(name) -> tuple:
+    """``(family id, module)`` of the family ``name`` (``task.family``): an int id for a built-in family, a
+    :class:`FamilyHandle` for an outside one, whose module is checked here; raises :class:`ConfigError`."""
+    if isinstance(name, str) and name in BUILTIN:
+        return BUILTIN[name]
+    module = outside_module(name, "task.family", "family", tuple(BUILTIN))
     check_module(name, module)
     path = getattr(module, "__file__", None) or ""
     return FamilyHandle(name, path, _digest(path)), module

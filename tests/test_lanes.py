@@ -162,7 +162,9 @@ def test_lanes_kernel_refuses_what_it_does_not_run():
 
 
 @pytest.mark.parametrize("spec, i", some_slow([("mc_eq3", 0), ("mc_eq3", 2), ("acrobot_eq2", 1), ("acrobot_eq2", 2),
-                                               ("cart_pole_eq3", 1)], fast=(4,)))
+                                               ("cart_pole_eq3", 1), ("cart_pole_eq3", 0)], fast=(5,)))  # the
+# default case's kernels (exact and fast lanes, partial cart pole) are the ones test_lanes_byte_identical_to_scalar and
+# test_portable_math_scalar_is_lanes_fast compile: one shared specialisation grid, no kernel of its own
 def test_lanes_fast_deterministic(spec, i, threads):
     """lanes_fast: the same numbers whatever the threads, the chunking of the job list, the job order
     (hence the lane each job runs in) and the width; close to the exact kernel where both take one branch."""

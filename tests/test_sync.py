@@ -155,8 +155,9 @@ def test_sync_without_recurrence_is_the_async_rule_with_synapse_reset():
 
 
 def test_sync_results_do_not_depend_on_thread_count():
-    name, over, rule, episodes = FORMS[3]
-    sim = Simulator(make_task(name, "partial", *over), rule)
+    # the synchronous rule of tests/test_lanes.py's "mc_sync3" (21 jobs: the lane kernel), whose kernel that file compiles
+    rule = RuleSettings(update="sync", state_reset="trial", output="winner", recurrent_pre="current")
+    sim = Simulator(make_task("mountain_car", "partial"), rule)
     W = _rules(rule, 7, seed=3)
     before = numba.get_num_threads()
     try:

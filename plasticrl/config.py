@@ -7,6 +7,8 @@ or ``compose(..., config_dir="my_conf")`` here, where ``my_conf/task/my_task.yam
 ``task=my_task``.
 """
 
+from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -92,3 +94,59 @@ def config_int(cfg: DictConfig, key: str, low: int = 1) -> int:
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
         raise ConfigError(key, f"must be an integer >= {low}, got {v!r}")
     return int(v)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# A run's settings, read from the composed config, with the packaged YAML as the one source of their defaults.
+#
+# A config composed by the CLI or compose() holds every key of conf/config.yaml. One that does not (a primary config of
+# one's own, --config-name; a config saved by an older version; one built by hand) gets the packaged conf/config.yaml's
+# value for a key it lacks, read from that YAML: no default is written twice, once in YAML and once in code.
+# Interpolations of a default (evolution.validation.episodes: ${evaluation.episodes}) resolve against the config it
+# completes. EvaluationSettings is the test phase's engine choice, read and checked once (evaluation_settings).
+# ---------------------------------------------------------------------------------------------------------------------
+_ABSENT = object()
+
+
+@lru_cache(maxsize=1)
+def package_defaults() -> DictConfig:
+    """``conf/config.yaml``'s own values (neither its defaults list nor Hydra's node), read-only."""
+    node = OmegaConf.load(Path(CONF_DIR) / "config.yaml")
+    for key in ("defaults", "hydra"):
+        node.pop(key, None)
+    OmegaConf.set_readonly(node, True)
+    return node
+
+
+def setting(cfg, key: str):
+    """``cfg``'s value at the dotted ``key``; where ``cfg`` has no such key, the packaged ``conf/config.yaml``'s
+    (resolved against ``cfg``); None where neither has it."""
+    value = OmegaConf.select(cfg, key, default=_ABSENT, throw_on_missing=False)
+    if value is not _ABSENT:
+        return value
+    if OmegaConf.select(package_defaults(), key, default=_ABSENT, throw_on_missing=False) is _ABSENT:
+        return None
+    return OmegaConf.select(OmegaConf.merge(package_defaults(), cfg), key, default=None)
+
+
+def flag(value, key: str) -> bool:
+    """``value`` if it is a bool, else a :class:`ConfigError` naming ``key``."""
+    if not isinstance(value, bool):
+        raise ConfigError(key, f"must be true or false, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class EvaluationSettings:
+    """How trials are simulated off task=gym (``evaluation.memo``, ``evaluation.kernel``, ``evaluation.math``)."""
+
+    memo: bool
+    kernel: str
+    math: str
+
+
+def evaluation_settings(cfg) -> EvaluationSettings:
+    """``cfg.evaluation``'s engine keys, checked (one-line errors naming the key); kernel and math are checked
+    against their choices by :class:`~plasticrl.engine.simulate.Simulator`."""
+    return EvaluationSettings(flag(setting(cfg, "evaluation.memo"), "evaluation.memo"),
+                              str(setting(cfg, "evaluation.kernel")), str(setting(cfg, "evaluation.math")))

@@ -48,9 +48,10 @@ def test_every_jitted_function_lives_in_the_kernel_sources_and_they_import_nothi
              for p in PACKAGE_DIR.rglob("*.py")}
     for path in keyed:
         for node in ast.walk(ast.parse(path.read_text())):
-            # plasticrl.config gives Python code its compose() (a task built from its YAML): no kernel calls it
+            # plasticrl.config gives Python code its compose() (a task built from its YAML) and its setting readers
+            # (the deep policy's settings): no kernel calls them
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("plasticrl") and \
-                    not (node.module == "plasticrl.config" and [a.name for a in node.names] == ["compose"]):
+                    not (node.module == "plasticrl.config" and {a.name for a in node.names} <= {"compose", "setting", "flag"}):
                 mod = node.module
                 while mod not in names and "." in mod:
                     mod = mod.rpartition(".")[0]

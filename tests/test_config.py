@@ -57,3 +57,45 @@ def test_every_reading_preset_composes_and_validates_on_every_task(reading):
 
     merged = OmegaConf.merge(compose_cfg("task=acrobot"), reading_overlay(reading))
     assert OmegaConf.to_container(merged) == OmegaConf.to_container(compose_cfg("task=acrobot", f"+reading={reading}"))
+
+
+# -- defaults written once: the packaged YAML (plasticrl.config.setting) ---------------------------------------------
+
+
+def test_a_config_without_a_key_gets_the_packaged_yamls_value_resolved_against_it():
+    import yaml
+
+    from plasticrl.config import CONF_DIR, evaluation_settings, setting
+
+    raw = yaml.safe_load(open(f"{CONF_DIR}/config.yaml"))  # the file read by another parser
+    own = OmegaConf.create({"evaluation": {"episodes": 3000, "last": 500}, "evolution": {"trials": 2}})
+    assert setting(own, "evolution.select") == raw["evolution"]["select"] == "best_ever"
+    assert setting(own, "evolution.validation.mode") == raw["evolution"]["validation"]["mode"]
+    assert setting(own, "evolution.validation.candidates") == raw["evolution"]["validation"]["candidates"]
+    assert (setting(own, "evolution.validation.episodes"), setting(own, "evolution.validation.last")) == (3000, 500)
+    assert setting(own, "evolution.target") is None  # ${oc.select:task.max_return,null}: no task here
+    assert setting(own, "policy.hidden") == raw["policy"]["hidden"] and setting(own, "no.such.key") is None
+    ev = evaluation_settings(own)
+    assert (ev.memo, ev.kernel, ev.math) == (raw["evaluation"]["memo"], raw["evaluation"]["kernel"], raw["evaluation"]["math"])
+    full = compose_cfg("task=cart_pole", "evaluation.memo=false", "evaluation.kernel=scalar")
+    assert setting(full, "evolution.target") == full.task.max_return and not evaluation_settings(full).memo
+    assert evaluation_settings(full).kernel == "scalar"
+    with pytest.raises(Exception, match="evaluation.memo: must be true or false"):
+        evaluation_settings(OmegaConf.create({"evaluation": {"memo": "yes"}}))
+
+
+def test_no_default_of_the_packaged_config_is_written_again_in_code():
+    """``OmegaConf.select(cfg, "<key>", default=...)`` in the package for a key conf/config.yaml defines would be a
+    second copy of its default: such reads go through plasticrl.config.setting."""
+    import re
+    from pathlib import Path
+
+    from plasticrl.config import package_defaults
+
+    pkg = Path(__file__).resolve().parent.parent / "plasticrl"
+    found = []
+    for path in pkg.rglob("*.py"):
+        for m in re.finditer(r"OmegaConf\.select\(\s*\w+,\s*f?\"([\w.]+)\",\s*default=", path.read_text()):
+            if OmegaConf.select(package_defaults(), m.group(1), default=None) is not None:
+                found.append(f"{path.relative_to(pkg)}: {m.group(1)}")
+    assert found == []

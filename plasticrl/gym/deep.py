@@ -89,15 +89,16 @@ def deep_settings(cfg, rule) -> DeepSettings:
     :class:`~plasticrl.kernels.rule.RuleSettings`). Refuses, naming the key, what the deep kernel cannot run."""
     from omegaconf import OmegaConf
 
-    sel = lambda key, default: OmegaConf.select(cfg, key, default=default)  # noqa: E731  (an own config without the key: the paper's)
-    hidden = _hidden(sel("policy.hidden", []))
-    recurrent = sel("policy.recurrent", True)
-    require(isinstance(recurrent, bool), "policy.recurrent", f"must be true or false, got {recurrent!r}")
-    init = sel("policy.init", "ones")
+    from plasticrl.config import flag, setting
+
+    hidden = _hidden(setting(cfg, "policy.hidden"))
+    recurrent = flag(setting(cfg, "policy.recurrent"), "policy.recurrent")
+    init = setting(cfg, "policy.init")
     require(init in INITS, "policy.init", f"must be one of {list(INITS)}, got {init!r}")
-    scale = float(as_number(sel("policy.init_scale", 0.1), "policy.init_scale", low=0, above=True))
+    scale = float(as_number(setting(cfg, "policy.init_scale"), "policy.init_scale", low=0, above=True))
     form = int(rule.form)
-    share = sel("rule.share", "synapse" if form == 5 else "all")
+    # rule.share lives in each rule's YAML; a rule config of one's own without it shares as its form can
+    share = OmegaConf.select(cfg, "rule.share", default="synapse" if form == 5 else "all")
     require(share in SHARE_NAMES, "rule.share", f"must be one of {list(SHARE_NAMES)}, got {share!r}")
     if form == 5:
         require(share == "synapse", "rule.share", f"rule=abcd_synapse is one coefficient set per synapse (share=synapse), "

@@ -8,16 +8,16 @@ from typing import Callable
 
 import numpy as np
 import pandas as pd
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from plasticrl.config import config_int
+from plasticrl.config import config_int, evaluation_settings, flag
 from plasticrl.kernels.envs import Task
 from plasticrl.errors import ConfigError, as_number
 from plasticrl.runtime.io import online_frame, read_table, write_parquet, write_text
 from plasticrl.analysis.paper import TABLE2
 from plasticrl.runtime.progress import Progress
 from plasticrl.kernels.rule import RuleSettings
-from plasticrl.engine.simulate import DEFAULT_KERNEL, DEFAULT_MATH, Simulator
+from plasticrl.engine.simulate import Simulator
 from plasticrl.analysis.stats import per_trial_means
 from plasticrl.jobs import identity
 from plasticrl.jobs.identity import run_id, task_fingerprint
@@ -44,19 +44,13 @@ class Job:
     run: Callable[[Path], Result]
 
 
-def _flag(value, key: str) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(key, f"must be true or false, got {value!r}")
-    return value
-
-
 def rule_settings(cfg: DictConfig) -> RuleSettings:
     """``cfg.rule`` and ``cfg.policy`` as :class:`RuleSettings` (validated, errors naming the key)."""
     r, p = cfg.rule, cfg.policy
     return RuleSettings(
         form=r.form, window=r.window, state_reset=str(r.state_reset), recurrent_pre=str(r.recurrent_pre),
         argmax=str(p.argmax), order_major=str(p.order), bias_position=str(p.bias_position),
-        reset_policy_state=_flag(p.reset_state, "policy.reset_state"), init_weight=as_number(p.init_weight, "policy.init_weight"),
+        reset_policy_state=flag(p.reset_state, "policy.reset_state"), init_weight=as_number(p.init_weight, "policy.init_weight"),
         output=str(p.output),
         update=str(r.get("update", "async")),  # an own rule config without the key: the paper's async update
         modulation=str(r.get("modulation", "none")), normalise=str(r.get("normalise", "none")),
@@ -88,7 +82,7 @@ def test_spec(cfg: DictConfig) -> TestSpec:
     episodes = config_int(cfg, "evaluation.episodes")
     last = config_int(cfg, "evaluation.last")
     seed = config_int(cfg, "seed", 0)
-    progress = _flag(cfg.evaluation.progress, "evaluation.progress")
+    progress = flag(cfg.evaluation.progress, "evaluation.progress")
     return TestSpec(trials, episodes, min(last, episodes), seed, progress, run_id(cfg))
 
 
@@ -107,9 +101,8 @@ def make_simulator(cfg: DictConfig, task: Task, rule: RuleSettings | None = None
 
             return DeepSimulator(task, rule or rule_settings(cfg))
         return GymSimulator(task, rule or rule_settings(cfg))
-    memo = _flag(OmegaConf.select(cfg, "evaluation.memo", default=True), "evaluation.memo")
-    return Simulator(task, rule or rule_settings(cfg), memo=memo, kernel=str(OmegaConf.select(cfg, "evaluation.kernel", default=DEFAULT_KERNEL)),
-                     math=str(OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH)))
+    ev = evaluation_settings(cfg)
+    return Simulator(task, rule or rule_settings(cfg), memo=ev.memo, kernel=ev.kernel, math=ev.math)
 
 
 #: The file in a test phase's scratch folder that names the settings its chunks of one agent were made with.

@@ -49,7 +49,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from plasticrl.config import config_int
+from plasticrl.config import config_int, setting
 from plasticrl.kernels.envs import Task
 from plasticrl.errors import ClusterLost, ConfigError, require
 from plasticrl.runtime.io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
@@ -405,10 +405,10 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     if cfg.evaluation.backend == "ray":
         check_address(OmegaConf.select(cfg, "ray.address"))
     seed = int(cfg.seed)
-    target = OmegaConf.select(cfg, "evolution.target", default=None)
+    target = setting(cfg, "evolution.target")
     require(target is None or (isinstance(target, (int, float)) and not isinstance(target, bool) and np.isfinite(target)),
             "evolution.target", f"must be a finite number or null (never stop early), got {target!r}")
-    select = OmegaConf.select(cfg, "evolution.select", default="best_ever")
+    select = setting(cfg, "evolution.select")
     require(select in SELECT, "evolution.select", f"must be one of {list(SELECT)}, got {select!r}")
     vspec = None
     if select == "validated":
@@ -416,7 +416,7 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         for k, v in vspec.items():
             require(v >= 1, f"evolution.validation.{k}", f"must be an integer >= 1, got {v}")
         vspec["last"] = min(vspec["last"], vspec["episodes"])  # as the test's evaluation.last
-        vspec["mode"] = OmegaConf.select(cfg, "evolution.validation.mode", default="sampled")
+        vspec["mode"] = setting(cfg, "evolution.validation.mode")
         require(vspec["mode"] in FITNESS_MODES, "evolution.validation.mode", f"must be one of {list(FITNESS_MODES)}, got {vspec['mode']!r}")
         v_cap = config_int(cfg, "task.fitness.max_branches") if vspec["mode"] == "expected" else 64
     chash = config_hash(cfg)

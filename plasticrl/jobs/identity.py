@@ -11,6 +11,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from plasticrl.engine.simulate import DEFAULT_MATH
+from plasticrl.config import setting
 
 
 def canonical(value) -> str:
@@ -128,8 +129,9 @@ def config_hash(cfg: DictConfig) -> str:
     keep = drop_unset_target({k: v for k, v in whole.items() if k in TRAINING_KEYS})
     if OmegaConf.select(cfg, "evaluation.kernel") == "lanes_fast":  # the one kernel whose numbers differ
         keep["kernel"] = "lanes_fast"
-    if OmegaConf.select(cfg, "evaluation.math", default=DEFAULT_MATH) != DEFAULT_MATH:  # libm's checkpoints resume as before
-        keep["math"] = str(OmegaConf.select(cfg, "evaluation.math"))
+    math = setting(cfg, "evaluation.math")
+    if math != DEFAULT_MATH:  # libm's checkpoints resume as before
+        keep["math"] = str(math)
     return digest(keep)
 
 

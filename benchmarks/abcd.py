@@ -22,28 +22,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from harness import loads, others, rate, set_threads, table, timed, verdict  # noqa: E402
+from lanes import _caller  # noqa: E402  (one population evaluation per call, as the lanes section times it)
 
 TARGET = 0.9
 FORMS = {"eq3": dict(form=3), "abcd": dict(form=4, normalise="max_abs"),
          "abcd_mod": dict(form=4, modulation="reward", normalise="max_abs"),
          "abcd_synapse": dict(form=5, modulation="reward", normalise="max_abs")}
 TASKS = ("mountain_car", "acrobot")
-
-
-def _caller(kernel, sim, X, E: int):
-    """``fn(i) -> steps``: one population evaluation (every rule, one trial, E episodes) with seed ``i``."""
-    J = X.shape[0]
-    rows = np.arange(J, dtype=np.int64)
-    zeros = np.zeros(J, dtype=np.int64)
-    scripts = np.zeros((J, 1), dtype=np.int64)
-
-    def fn(i):
-        out = (np.zeros((J, E)), np.zeros((J, E), dtype=np.int64), np.zeros((J, sim.n_synapses)),
-               np.zeros((J, sim.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
-        kernel(sim.task_params, sim.rule_params, X, rows, rows, zeros, E, np.uint64(1 + i), scripts, zeros, *out)
-        return int(out[1].sum())
-
-    return fn
 
 
 def run(args) -> dict:

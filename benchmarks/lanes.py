@@ -47,16 +47,16 @@ def _workload(name: str, n_rules: int, seed: int = 0):
 
 def _caller(kernel, sim, X, E: int):
     """``fn(i) -> steps``: one population evaluation (every rule, one trial, E episodes) with seed ``i``."""
+    from plasticrl.engine.simulate import job_list, new_outputs
+
     J = X.shape[0]
     rows = np.arange(J, dtype=np.int64)
-    zeros = np.zeros(J, dtype=np.int64)
-    scripts = np.zeros((J, 1), dtype=np.int64)
+    jobs = job_list(rows, rows, np.zeros(J, dtype=np.int64))
     last = {}
 
     def fn(i):
-        out = (np.zeros((J, E)), np.zeros((J, E), dtype=np.int64), np.zeros((J, sim.n_synapses)),
-               np.zeros((J, sim.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
-        kernel(sim.task_params, sim.rule_params, X, rows, rows, zeros, E, np.uint64(1 + i), scripts, zeros, *out)
+        out = new_outputs(J, E, sim.n_synapses, sim.max_ties)
+        kernel(sim.task_params, sim.rule_params, X, jobs, E, np.uint64(1 + i), out)
         last["out"] = out
         return int(out[1].sum())
 

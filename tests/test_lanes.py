@@ -14,7 +14,7 @@ import pytest
 import plasticrl
 from plasticrl.engine.lanes import lanes_kernel
 from plasticrl.kernels.simd import approximation_errors, fast_cos, fast_sin, fast_tanh, libm as _libm
-from plasticrl.engine.simulate import KernelSpec, RuleSettings, Simulator, population_kernel
+from plasticrl.engine.simulate import KernelSpec, RuleSettings, Simulator, job_list, new_outputs, population_kernel
 
 from .conftest import some_slow
 
@@ -72,13 +72,10 @@ def _jobs(sim: Simulator, J: int, seed: int):
 
 
 def _run(kernel, sim: Simulator, W, job_row, job_rule, job_trial, E: int, seed: int, scripts, n_scripts):
-    J = len(job_row)
-    out = (np.zeros((J, E)), np.zeros((J, E), dtype=np.int64), np.zeros((J, sim.n_synapses)),
-           np.zeros((J, MAX_TIES, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
-    i64 = lambda a: np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
-    kernel(sim.task_params, sim.rule_params, np.ascontiguousarray(W), i64(job_row), i64(job_rule), i64(job_trial), E,
-           np.uint64(seed), i64(scripts), i64(n_scripts), *out)
-    return out
+    out = new_outputs(len(job_row), E, sim.n_synapses, MAX_TIES)
+    kernel(sim.task_params, sim.rule_params, np.ascontiguousarray(W), job_list(job_row, job_rule, job_trial, scripts, n_scripts),
+           E, np.uint64(seed), out)
+    return tuple(out)
 
 
 def _same(a, b) -> bool:
@@ -142,13 +139,10 @@ def test_simulator_drop_in():
     sim = _sim("acrobot_eq2", 2)
     W = np.random.default_rng(2).uniform(-1, 1, (5, sim.rule.n_weights))
     ref = sim.run_jobs(W, np.arange(5), np.arange(5), np.zeros(5), 2, seed=4)
-    J = 5
-    out = (np.zeros((J, 2)), np.zeros((J, 2), dtype=np.int64), np.zeros((J, sim.n_synapses)),
-           np.zeros((J, sim.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
-    i64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.int64))  # noqa: E731
-    lanes_kernel(sim.spec)(sim.task_params, sim.rule_params, W, i64(np.arange(5)), i64(np.arange(5)), i64(np.zeros(5)), 2,
-                           np.uint64(4), np.zeros((J, 1), dtype=np.int64), np.zeros(J, dtype=np.int64), *out)
-    assert _same(tuple(ref), out)
+    out = new_outputs(5, 2, sim.n_synapses, sim.max_ties)
+    lanes_kernel(sim.spec)(sim.task_params, sim.rule_params, W, job_list(np.arange(5), np.arange(5), np.zeros(5)), 2,
+                           np.uint64(4), out)
+    assert _same(tuple(ref), tuple(out))
 
 
 def test_lanes_kernel_refuses_what_it_does_not_run():

@@ -133,14 +133,16 @@ def _take_job(FORM, RESET, l, counter, F, I, U, st, rng, task, rule, W_rules, jo
 
 
 @njit(inline="always", **_NJ)
-def _lane_worker(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, FAST, D, N_OUT, z, task, rule, W_rules, job_row,
-                 job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps, final, logs, n_logs, counter):
+def _lane_worker(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, FAST, D, N_OUT, z, task, rule, W_rules, jobs,
+                 n_episodes, seed, out, counter):
     """One thread's lane machine: ``L`` trials in lockstep (``z``'s width), refilled from the shared job
     counter until it runs dry. Every equation is the scalar kernel's own generic source, called on lane rows.
 
     Inlined into each specialised entry (:func:`_lanes_entry`), where the upper-case switches, the family and
     the shape (``D`` observed variables, ``N_OUT`` actions) are constants, as in the scalar kernel's
     ``_trial``: the rule's and the env's dispatch build the one form and family of the spec."""
+    job_row, job_rule, job_trial, scripts, n_scripts = jobs  # a JobList and a Jobs (plasticrl.engine.simulate)
+    returns, steps, final, logs, n_logs = out
     SYNC = UPDATE != UPDATE_ASYNC
     RECUR = RESET != RESET_SYNAPSE and RESET != RESET_STEP
     EACH = RESET == RESET_SYNAPSE
@@ -289,11 +291,11 @@ def _lanes_entry(L: int, FAST: int, R: int, spec):
     D, N_OUT = (int(v) for v in spec.shape)
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def run(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
-            final, logs, n_logs):
+    def run(task, rule, W_rules, jobs, n_episodes, seed, out):
         if task.n_actions != N_OUT or task.obs_idx.shape[0] != D or rule.rows.shape[0] != N_OUT * (D + 1 + N_OUT):
             raise ValueError("the task's shape differs from the kernel's (KernelSpec.shape)")
-        J = job_row.shape[0]
+        final, n_logs = out[2], out[4]
+        J = jobs[0].shape[0]
         if J == 0:
             return
         if n_episodes <= 0:
@@ -305,8 +307,7 @@ def _lanes_entry(L: int, FAST: int, R: int, spec):
         counter = np.zeros(1, dtype=np.int64)
         for w in prange(min(NW, J)):
             _lane_worker(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, FAST, D, N_OUT, vzero(L, R), task, rule,
-                         W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
-                         final, logs, n_logs, counter)
+                         W_rules, jobs, n_episodes, seed, out, counter)
 
     return run
 
@@ -316,8 +317,7 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     """The lane-batched population kernel for ``spec`` (a :class:`plasticrl.engine.simulate.KernelSpec`).
 
     A drop-in replacement of :func:`plasticrl.engine.simulate.population_kernel`: the returned
-    ``kernel(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts,
-    returns, steps, final, logs, n_logs)`` takes the same arguments, fills the same outputs and, with
+    ``kernel(task, rule, W_rules, jobs, n_episodes, seed, out)`` takes the same arguments, fills the same outputs and, with
     ``fast=False``, gives byte-identical numbers. ``lanes`` trials run in lockstep per thread (one
     vector lane each); every thread pulls jobs from one shared counter, so results never depend on the
     thread count. ``fast=True`` (lanes_fast) uses vectorised approximations of tanh/cos/sin:
@@ -345,10 +345,8 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
         raise ValueError(f"register must be >= 1 doubles, got {register}")
     entry = _lanes_entry(L, 1 if fast else 0, R, spec)
 
-    def run_jobs(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
-                 final, logs, n_logs):
-        entry(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
-              final, logs, n_logs)
+    def run_jobs(task, rule, W_rules, jobs, n_episodes, seed, out):
+        entry(task, rule, W_rules, jobs, n_episodes, seed, out)
 
     run_jobs.numba = entry
     run_jobs.spec, run_jobs.lanes, run_jobs.fast, run_jobs.register = spec, L, bool(fast), R

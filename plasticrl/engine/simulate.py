@@ -210,11 +210,11 @@ def _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, MC, task,
 def population_kernel(spec: KernelSpec, math: str = DEFAULT_MATH):
     """The population kernel specialised to ``spec`` and ``math`` (compiled once per process, cached on disk).
 
-    ``kernel(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts,
-    returns, steps, final, logs, n_logs)`` runs job ``j``: a trial of rule ``W_rules[job_row[j]]`` drawing
-    from the stream ``stream_seed(seed, job_rule[j], job_trial[j])`` (the rule's and the trial's numbers
-    in the whole run), with the tie script ``scripts[j, :n_scripts[j]]``; it fills ``returns[j, e]``,
-    ``steps[j, e]``, ``final[j]``, the tie log ``logs[j]`` and ``n_logs[j]``. A run split into chunks of
+    ``kernel(task, rule, W_rules, jobs, n_episodes, seed, out)`` runs job ``j`` of ``jobs`` (a :class:`JobList`): a
+    trial of rule ``W_rules[jobs.row[j]]`` drawing from the stream ``stream_seed(seed, jobs.rule[j], jobs.trial[j])``
+    (the rule's and the trial's numbers in the whole run), with the tie script ``jobs.scripts[j, :jobs.n_scripts[j]]``;
+    it fills row ``j`` of ``out`` (a :class:`Jobs`): ``returns[j, e]``, ``steps[j, e]``, ``final[j]``, the tie log
+    ``logs[j]`` and ``n_logs[j]``. A run split into chunks of
     jobs (threads, Ray tasks) gives the same numbers as one call. ``math`` (``evaluation.math``): ``libm`` calls
     the C library's tanh/sin/cos, ``portable`` the Cephes forms of :mod:`plasticrl.kernels.simd.generic`.
     """
@@ -231,10 +231,11 @@ def _population_kernel(spec: KernelSpec, MC: int):
     D, N_OUT = (int(v) for v in spec.shape)
 
     @njit(parallel=True, cache=True, error_model="numpy")
-    def run_jobs(task, rule, W_rules, job_row, job_rule, job_trial, n_episodes, seed, scripts, n_scripts, returns, steps,
-                 final, logs, n_logs):
+    def run_jobs(task, rule, W_rules, jobs, n_episodes, seed, out):
         if task.n_actions != N_OUT or task.obs_idx.shape[0] != D or rule.rows.shape[0] != N_OUT * (D + 1 + N_OUT):
             raise ValueError("the task's shape differs from the kernel's (KernelSpec.shape)")
+        job_row, job_rule, job_trial, scripts, n_scripts = jobs
+        returns, steps, final, logs, n_logs = out
         for j in prange(job_row.shape[0]):
             _trial(FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE, D, N_OUT, MC, task, rule, W_rules[job_row[j]], n_episodes,
                    stream_seed(seed, job_rule[j], job_trial[j]), scripts[j], n_scripts[j], returns[j], steps[j], final[j],
@@ -253,14 +254,40 @@ class Rollout(NamedTuple):
     simulated: int = 0  # trials actually simulated (the rest were copies of identical branches)
 
 
+class JobList(NamedTuple):
+    """The jobs a kernel call runs, one row each (int64): which rule row, its number, its trial, its tie script."""
+
+    row: np.ndarray  # [J]: the row of W_rules
+    rule: np.ndarray  # [J]: the rule's number in the whole run (its random stream)
+    trial: np.ndarray  # [J]: the trial's number
+    scripts: np.ndarray  # [J, S]: tie choices to replay
+    n_scripts: np.ndarray  # [J]: how many of them
+
+
 class Jobs(NamedTuple):
-    """The outputs of :meth:`Simulator.run_jobs`, one row per job."""
+    """The outputs of :meth:`Simulator.run_jobs`, one row per job (a kernel fills them in place)."""
 
     returns: np.ndarray  # float64 [J, E]
     steps: np.ndarray  # int64 [J, E]
     final: np.ndarray  # float64 [J, S]
     logs: np.ndarray  # int64 [J, max_ties, 3]: (step of the trial, outputs tied, choice) of each tie
     n_logs: np.ndarray  # int64 [J]: ties met, -1 when more than max_ties
+
+
+def job_list(row, rule, trial, scripts=None, n_scripts=None) -> JobList:
+    """The :class:`JobList` of these rows (int64, contiguous); no tie scripts unless given."""
+    as_i64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.int64))  # noqa: E731
+    J = len(row)
+    if scripts is None:
+        scripts, n_scripts = np.zeros((J, 1), dtype=np.int64), np.zeros(J, dtype=np.int64)
+    return JobList(as_i64(row), as_i64(rule), as_i64(trial), as_i64(scripts), as_i64(n_scripts))
+
+
+def new_outputs(n_jobs: int, n_episodes: int, n_synapses: int, max_ties: int) -> Jobs:
+    """Zeroed outputs for ``n_jobs`` jobs (what a kernel call fills)."""
+    J, E = int(n_jobs), int(n_episodes)
+    return Jobs(np.zeros((J, E)), np.zeros((J, E), dtype=np.int64), np.zeros((J, n_synapses)),
+                np.zeros((J, max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
 
 
 class Simulator:
@@ -311,16 +338,10 @@ class Simulator:
         """Simulate job ``j``: trial ``job_trial[j]`` of rule ``W[job_row[j]]`` numbered ``job_rule[j]``,
         with an optional tie script (``scripts[j, :n_scripts[j]]``); one parallel kernel call."""
         J = len(job_row)
-        as_i64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.int64))  # noqa: E731
-        if scripts is None:
-            scripts, n_scripts = np.zeros((J, 1), dtype=np.int64), np.zeros(J, dtype=np.int64)
-        out = Jobs(np.zeros((J, n_episodes)), np.zeros((J, n_episodes), dtype=np.int64), np.zeros((J, self.n_synapses)),
-                   np.zeros((J, self.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
+        out = new_outputs(J, n_episodes, self.n_synapses, self.max_ties)
         if J:
-            self._kernel(J)(
-                self.task_params, self.rule_params, W, as_i64(job_row), as_i64(job_rule), as_i64(job_trial), int(n_episodes),
-                np.uint64(int(seed) % 2**64), as_i64(scripts), as_i64(n_scripts), *out,
-            )
+            jobs = job_list(job_row, job_rule, job_trial, scripts, n_scripts)
+            self._kernel(J)(self.task_params, self.rule_params, W, jobs, int(n_episodes), np.uint64(int(seed) % 2**64), out)
         return out
 
     def _kernel(self, n_jobs: int):

@@ -324,18 +324,13 @@ class GymSimulator:
         env, every job stepping together; returns :class:`plasticrl.engine.simulate.Jobs` as the fused kernel's."""
         import time
 
-        from plasticrl.engine.simulate import Jobs
+        from plasticrl.engine.simulate import job_list, new_outputs
 
         t_start = time.perf_counter()
         task = self.task
         J, E = len(job_row), int(n_episodes)
-        i64 = lambda a: np.ascontiguousarray(np.asarray(a, dtype=np.int64))  # noqa: E731
-        job_row, job_rule, job_trial = i64(job_row), i64(job_rule), i64(job_trial)
-        if scripts is None:
-            scripts, n_scripts = np.zeros((J, 1), dtype=np.int64), np.zeros(J, dtype=np.int64)
-        scripts, n_scripts = i64(scripts), i64(n_scripts)
-        out = Jobs(np.zeros((J, E)), np.zeros((J, E), dtype=np.int64), np.zeros((J, self.n_synapses)),
-                   np.zeros((J, self.max_ties, 3), dtype=np.int64), np.zeros(J, dtype=np.int64))
+        job_row, job_rule, job_trial, scripts, n_scripts = job_list(job_row, job_rule, job_trial, scripts, n_scripts)
+        out = new_outputs(J, E, self.n_synapses, self.max_ties)
         if J == 0:
             return out
         W = np.ascontiguousarray(W, dtype=np.float64)

@@ -9,12 +9,13 @@ from plasticrl import kernel_cache_dir
 
 
 def test_cache_dir_changes_with_any_kernel_source_and_with_nothing_else(tmp_path):
-    pkg = tmp_path / "pkg"
-    (pkg / "kernels" / "envs").mkdir(parents=True)
-    (pkg / "engine").mkdir()
-    (pkg / "jobs").mkdir()
-    (pkg / "engine" / "simulate.py").write_text("def kernel(): pass\n")
-    (pkg / "kernels" / "envs" / "acrobot.py").write_text("G = 9.8\n")
+    pkg = tmp_path / "plasticrl"
+    for d in ("kernels/envs", "engine", "gym", "jobs"):
+        (pkg / d).mkdir(parents=True)
+    (pkg / "engine" / "simulate.py").write_text("from numba import njit\n\nfrom plasticrl.kernels.envs.acrobot import G\n\n\n"
+                                                "@njit(cache=True)\ndef kernel():\n    return G\n")
+    (pkg / "kernels" / "envs" / "acrobot.py").write_text("G = 9.8\n")  # no jitted code, but a kernel reads it
+    (pkg / "gym" / "task.py").write_text("from plasticrl.engine.simulate import kernel\n\nX = 1\n")  # Python around a kernel
     (pkg / "jobs" / "evolve.py").write_text("X = 1\n")
     first = kernel_cache_dir(pkg)
     assert kernel_cache_dir(pkg) == first  # deterministic
@@ -23,8 +24,11 @@ def test_cache_dir_changes_with_any_kernel_source_and_with_nothing_else(tmp_path
     (pkg / "kernels" / "envs" / "acrobot.py").write_text("G = 9.8\n")
     assert kernel_cache_dir(pkg) == first
     (pkg / "jobs" / "evolve.py").write_text("X = 2\n")  # a job, not a kernel: the compiled kernels stay
+    (pkg / "gym" / "task.py").write_text("from plasticrl.engine.simulate import kernel\n\nX = 2\n")  # no kernel reads it
     (pkg / "cli.py").write_text("\n")
     assert kernel_cache_dir(pkg) == first
+    (pkg / "gym" / "agent.py").write_text("from numba import njit\n\n\n@njit\ndef step():\n    return 0\n")  # a new kernel
+    assert kernel_cache_dir(pkg) != first
 
 
 def test_every_jitted_function_lives_in_the_kernel_sources_and_they_import_nothing_else():

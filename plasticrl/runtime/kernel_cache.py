@@ -4,7 +4,8 @@ numba invalidates a cached kernel only when *its own* file changes, but our kern
 from other modules (the population kernel compiles in every task's ``step``). After an edit or a
 ``git pull`` that touches only ``envs/acrobot.py``, numba's in-tree cache would silently serve the old
 dynamics. So plasticrl's kernels are cached under a folder keyed on a hash of the kernel sources
-(:data:`KERNEL_SOURCES`: the rooms whose modules define or inline jitted code, and ``errors.py``), not of the whole package: an edit to a job, the report or the CLI keeps every compiled
+(:func:`kernel_files`: the modules of :data:`KERNEL_SOURCES` that define jitted code or numba types, and those they
+import), not of the whole package: an edit to a job, the report, the CLI or a Python-only module keeps every compiled
 kernel (:func:`kernel_cache_dir`; ``tests/test_cache.py`` checks that every jitted function lives there).
 
 Scope. numba has no per-function cache setting; it asks a list of *locator* classes, in order, where
@@ -25,17 +26,61 @@ from pathlib import Path
 PACKAGE_DIR = Path(__file__).resolve().parent.parent  # the package (plasticrl/), not runtime/
 
 
-#: What the compiled kernels are made of: these folders and files of the package (relative to it).
+#: Where the compiled kernels' sources live: these folders and files of the package (relative to it).
 KERNEL_SOURCES = ("kernels", "engine", "gym", "sarsa", "errors.py")
+#: A decorator naming one of these marks a module as numba's: a jitted function or a numba extension (a type, its
+#: lowering or boxing).
+_NUMBA_WORDS = ("jit", "overload", "intrinsic", "typeof", "lower", "unbox", "box", "register_model")
+
+
+def _numba_decorated(tree) -> bool:
+    import ast
+
+    return any(isinstance(node, (ast.FunctionDef, ast.ClassDef)) and
+               any(w in ast.unparse(d) for d in node.decorator_list for w in _NUMBA_WORDS) for node in ast.walk(tree))
+
+
+def _package_imports(tree, names: dict) -> set:
+    """The package's files that ``tree`` imports (module-level or deferred; ``from plasticrl.x import y`` names
+    ``plasticrl.x`` and, where it is a module, ``plasticrl.x.y``)."""
+    import ast
+
+    found = set()
+    for node in ast.walk(tree):
+        mods = []
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").startswith("plasticrl"):
+            mods = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            mods = [a.name for a in node.names if a.name.startswith("plasticrl")]
+        for mod in mods:
+            while mod not in names and "." in mod:
+                mod = mod.rpartition(".")[0]
+            if mod in names:
+                found.add(names[mod])
+    return found
 
 
 def kernel_files(root: Path) -> list[Path]:
-    """The kernel sources under a package folder ``root``, sorted."""
-    files = []
+    """The files the compiled kernels are made of, sorted: under :data:`KERNEL_SOURCES`, each module with a
+    numba-decorated function or class and every module of those folders it imports, and so on. A module of those
+    folders that no kernel reads (``GymSimulator``'s Python loop, the deep policy's settings) is left out, so an
+    edit to it keeps every compiled kernel."""
+    import ast
+
+    root = Path(root)
+    candidates = []
     for name in KERNEL_SOURCES:
         p = root / name
-        files += sorted(p.rglob("*.py")) if p.is_dir() else ([p] if p.is_file() else [])
-    return sorted(files)
+        candidates += sorted(p.rglob("*.py")) if p.is_dir() else ([p] if p.is_file() else [])
+    trees = {p: ast.parse(p.read_bytes()) for p in candidates}
+    names = {".".join(p.relative_to(root.parent).with_suffix("").parts).removesuffix(".__init__"): p for p in candidates}
+    keep = {p for p, tree in trees.items() if _numba_decorated(tree)}
+    todo = list(keep)
+    while todo:
+        for q in _package_imports(trees[todo.pop()], names) - keep:
+            keep.add(q)
+            todo.append(q)
+    return sorted(keep)
 
 
 @lru_cache(maxsize=None)

@@ -149,3 +149,58 @@ def test_the_protocol_grid_summary_reads_each_run_folder_as_its_tables_say(tmp_p
     md = (tmp_path / "sum" / "protocol.md").read_text()
     assert "| mountain_car | select |" not in md  # each factor needs both levels under the other held
     assert "| mountain_car | jmlr | best_ever | 2 |" in md and "| mountain_car | cosyne11 | validated | 2 |" in md
+
+
+def _protocol_cells(values: dict) -> pd.DataFrame:
+    rows = [{"task": task, "scheme": scheme, "select": select, "tag": "", "seed": s, "last": v}
+            for (scheme, select, task), vs in values.items() for s, v in enumerate(vs)]
+    return pd.DataFrame(rows)
+
+
+def test_the_default_protocol_is_chosen_worst_gap_first_with_cart_poles_unreachable_cell_a_tie():
+    """The criterion of docs/semantics.md ("Choosing the default protocol"), against gaps worked by hand:
+    paper -104 / -74 / 100,000. Baseline: 21.7%, 47.4%, 99.646%; candidate: 0.0%, 15.5%, 99.660%. By the
+    worst gap alone the baseline wins by 0.014 points of cart pole's noise; with gaps within 1 point equal,
+    the next worst decides (47.4% against 15.5%)."""
+    from plasticrl.report.protocol import choose_protocol, choice_markdown
+
+    c = _protocol_cells({("jmlr", "best_ever", "mountain_car"): [-126.6] * 3, ("jmlr", "best_ever", "acrobot"): [-109.1] * 3,
+                         ("jmlr", "best_ever", "cart_pole"): [398.0, 292.0, 353.8],
+                         ("cosyne11", "validated", "mountain_car"): [-104.0, -105.0, -104.0],
+                         ("cosyne11", "validated", "acrobot"): [-62.5] * 3,
+                         ("cosyne11", "validated", "cart_pole"): [350.0, 312.0, 340.0]})
+    choice, table = choose_protocol(c)
+    assert choice == ("cosyne11", "validated")
+    assert table.loc[0, "acrobot"] == pytest.approx(11.5 / 74) and table.loc[1, "cart_pole"] == pytest.approx(99646.2 / 100000)
+    assert list(table["holds"]) == [1, 0]  # mountain car within 5%, nothing else
+    assert choose_protocol(c, tie=1e-9)[0] == ("jmlr", "best_ever")
+    assert "Chosen: `optimizer.scheme=cosyne11 evolution.select=validated`" in choice_markdown(c)
+    # a full tie keeps the baseline, whatever the order of the rows
+    same = _protocol_cells({("cosyne11", "best_ever", "mountain_car"): [-110.0] * 3,
+                            ("jmlr", "best_ever", "mountain_car"): [-110.0] * 3})
+    assert choose_protocol(same)[0] == ("jmlr", "best_ever")
+    # a protocol short of seeds on a task another covers is no candidate; with no task covered, no choice
+    short = pd.concat([c, _protocol_cells({("jmlr", "validated", "mountain_car"): [-104.0] * 3,
+                                           ("jmlr", "validated", "acrobot"): [-74.0] * 3,
+                                           ("jmlr", "validated", "cart_pole"): [100000.0] * 2})])
+    assert set(zip(*choose_protocol(short)[1][["scheme", "select"]].to_numpy().T)) == {("cosyne11", "validated"), ("jmlr", "best_ever")}
+    assert "Not yet judged, short of 3 seeds (seeds so far): jmlr, validated (cart_pole: 2)." in choice_markdown(short)
+    none, empty = choose_protocol(c, min_seeds=4)
+    assert none is None and empty.empty
+
+
+def test_the_baseline_cells_come_from_the_committed_reproduction_only_where_the_grid_lacks_them():
+    from plasticrl.report.protocol import baseline_cells
+
+    from .conftest import ROOT
+
+    seeds = pd.read_csv(ROOT / "docs" / "results" / "reproduce" / "paper" / "table2_seeds.csv")
+    grid = pd.read_csv(ROOT / "docs" / "results" / "protocol" / "cells.csv")
+    base = baseline_cells(seeds, grid)
+    assert set(base["task"]) == set(seeds["task"]) - {"mountain_car", "acrobot"}  # the grid ran those under the baseline
+    cp = base[base["task"] == "cart_pole"].sort_values("seed")
+    assert list(cp["last"]) == [398.0, 292.0, 353.8333333333333] and set(cp["scheme"] + "/" + cp["select"]) == {"jmlr/best_ever"}
+    # the grid's own mountain car seeds 0-2 under the baseline are the reproduction's values (so either source agrees)
+    mine = grid[(grid["task"] == "mountain_car") & (grid["scheme"] == "jmlr") & (grid["select"] == "best_ever") & (grid["seed"] < 3)]
+    theirs = seeds[(seeds["task"] == "mountain_car") & (seeds["agent"] == "rule_final") & (seeds["reading"] == "default")]
+    assert sorted(mine["last"]) == sorted(theirs["value"])

@@ -125,17 +125,118 @@ def factor_tests(cells: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def write_protocol(root: Path, out: Path | None = None) -> Path:
-    """``cells.csv`` and ``protocol.md`` from the run folders under ``root`` (into ``out``, default ``root``)."""
-    out = Path(out or root)
+#: The protocol a candidate must beat to become the uniform default (today's).
+BASELINE = ("jmlr", "best_ever")
+#: Gaps closer than this (a fraction of the paper's value) count as equal in :func:`choose_protocol`.
+TIE = 0.01
+#: A protocol "holds" a task when its median is within this fraction of the paper's value.
+HOLDS = 0.05
+
+
+def baseline_cells(seeds: pd.DataFrame, cells: pd.DataFrame) -> pd.DataFrame:
+    """The committed reproduction's uniform-default cells (``table2_seeds.csv``: ``rule_final``, reading
+    ``default``) as :data:`BASELINE` rows, for the tasks the grid did not run under the baseline itself."""
+    have = set(cells[(cells["scheme"] == BASELINE[0]) & (cells["select"] == BASELINE[1])]["task"])
+    rows = seeds[(seeds["agent"] == "rule_final") & (seeds["reading"] == "default") & ~seeds["task"].isin(have)]
+    return pd.DataFrame({"task": rows["task"], "scheme": BASELINE[0], "select": BASELINE[1], "tag": "",
+                         "seed": rows["seed"].astype(int), "last": rows["value"].astype(float),
+                         "command": "table2_seeds.csv"})
+
+
+def protocol_gaps(cells: pd.DataFrame, min_seeds: int = 3) -> pd.DataFrame:
+    """One row per protocol (scheme, select) with at least ``min_seeds`` seeds on every task that any protocol
+    covers with that many: each task's gap ``|median over seeds - paper| / |paper|`` (Table 2's Gen 100 value)."""
+    plain = cells[cells["tag"].fillna("") == ""]
+    n = plain.groupby(["scheme", "select", "task"])["seed"].nunique()
+    n = n[n >= min_seeds]
+    tasks = sorted(set(n.index.get_level_values("task")))
+    rows = []
+    if not tasks:  # nothing measured with that many seeds: no protocol is judged
+        return pd.DataFrame(columns=["scheme", "select"])
+    for (scheme, select), g in plain.groupby(["scheme", "select"], sort=True):
+        if not all((scheme, select, t) in n.index for t in tasks):
+            continue
+        gaps = {}
+        for t in tasks:
+            want = paper.table2_value(t, "rule_final")
+            gaps[t] = abs(float(g[g["task"] == t]["last"].median()) - want) / abs(want)
+        rows.append({"scheme": scheme, "select": select, **gaps})
+    return pd.DataFrame(rows, columns=["scheme", "select", *tasks])
+
+
+def _order_key(gaps: list[float], tie: float) -> tuple:
+    """Worst gap first, then the next worst, ...; each rounded down to a multiple of ``tie``."""
+    return tuple(int(g // tie) for g in sorted(gaps, reverse=True))
+
+
+def choose_protocol(cells: pd.DataFrame, min_seeds: int = 3, tie: float = TIE) -> tuple[tuple[str, str] | None, pd.DataFrame]:
+    """The uniform default's protocol by the criterion stated before the runs (docs/semantics.md, "Choosing the
+    default protocol"): among protocols measured with ``min_seeds`` seeds on the same tasks, the one whose
+    gaps, worst first, are smallest, gaps within ``tie`` of each other counting as equal (so a cell no protocol
+    reaches, cart pole's, cannot decide by noise); on a full tie the baseline stays. Returns the choice (None when
+    no protocol covers every task) and the gap table, best first, with ``worst`` and ``holds`` (tasks within
+    :data:`HOLDS`)."""
+    table = protocol_gaps(cells, min_seeds)
+    if table.empty:
+        return None, table
+    tasks = [c for c in table.columns if c not in ("scheme", "select")]
+    keys = [_order_key([r[t] for t in tasks], tie) + ((scheme, select) != BASELINE,)
+            for (scheme, select), r in zip(zip(table["scheme"], table["select"]), table.to_dict("records"))]
+    table = table.assign(worst=table[tasks].max(axis=1), holds=(table[tasks] <= HOLDS).sum(axis=1),
+                         _key=keys).sort_values("_key", kind="stable").drop(columns="_key").reset_index(drop=True)
+    return (str(table["scheme"].iloc[0]), str(table["select"].iloc[0])), table
+
+
+def choice_markdown(cells: pd.DataFrame, min_seeds: int = 3) -> str:
+    choice, table = choose_protocol(cells, min_seeds)
+    if choice is None:
+        return f"No protocol has {min_seeds} seeds on every task yet."
+    tasks = [c for c in table.columns if c not in ("scheme", "select", "worst", "holds")]
+    lines = ["| scheme | select | " + " | ".join(f"gap {t}" for t in tasks) + " | worst | tasks within 5% |",
+             "| --- | --- | " + " | ".join("---" for _ in tasks) + " | --- | --- |"]
+    for r in table.to_dict("records"):
+        lines.append(f"| {r['scheme']} | {r['select']} | " + " | ".join(f"{100 * r[t]:.1f}%" for t in tasks)
+                     + f" | {100 * r['worst']:.1f}% | {r['holds']} of {len(tasks)} |")
+    plain = cells[cells["tag"].fillna("") == ""]
+    seen = set(zip(table["scheme"], table["select"]))
+    short = []
+    for (scheme, select), g in plain.groupby(["scheme", "select"], sort=True):
+        if (scheme, select) not in seen:
+            n = g.groupby("task")["seed"].nunique()
+            short.append(f"{scheme}, {select} (" + ", ".join(f"{t}: {int(n.get(t, 0))}" for t in tasks
+                                                           if n.get(t, 0) < min_seeds) + ")")
+    return "\n".join([f"Chosen: `optimizer.scheme={choice[0]} evolution.select={choice[1]}` (tasks compared: "
+                      f"{', '.join(tasks)}; {min_seeds}+ seeds each).", "", *lines]
+                     + (["", f"Not yet judged, short of {min_seeds} seeds (seeds so far): " + "; ".join(short) + "."]
+                        if short else []))
+
+
+def write_protocol(root: Path, out: Path | None = None, seeds: Path | None = None) -> Path:
+    """``cells.csv`` and ``protocol.md`` from the run folders under ``root`` (into ``out``, default ``root``), or
+    ``protocol.md`` from ``root`` when it is a ``cells.csv`` (into its folder by default);
+    ``seeds``, a ``table2_seeds.csv``, adds the baseline's cells on tasks the grid did not run it on (to the
+    criterion only: ``cells.csv`` keeps the grid's runs)."""
+    root = Path(root)
+    if root.suffix == ".csv":  # a committed cells.csv: protocol.md redrawn from it, no run folder needed
+        out = Path(out or root.parent)
+        cells = pd.read_csv(root, dtype={"tag": str})
+        cells["tag"] = cells["tag"].fillna("")
+    else:
+        out = Path(out or root)
+        cells = summarise(root)
     out.mkdir(parents=True, exist_ok=True)
-    cells = summarise(root)
-    write_csv(cells, out / "cells.csv", index=False)
+    if root.suffix != ".csv" or root.resolve() != (out / "cells.csv").resolve():
+        write_csv(cells, out / "cells.csv", index=False)
+    judged = cells if seeds is None else pd.concat([cells, baseline_cells(pd.read_csv(seeds), cells)], ignore_index=True)
     text = ["# Issue 34: the final rule's selection and the CoSyNe scheme", "",
-            "Drawn by `python -m plasticrl.report protocol` from the run folders; every row of `cells.csv` has the "
+            "Drawn by `python -m plasticrl.report protocol` from the run folders (or their committed `cells.csv`); every row of `cells.csv` has the "
             "command that made it. The test is 30 trials x 1000 episodes (Table 2's last 200 episodes); "
             "`fitness window` is the test over the episodes the fitness scores (8-10), `first 50` its first 50.", "",
             cells_table(cells), "", "## Each factor, the other held (Mann-Whitney U across seeds)", "",
-            factor_tests(cells), ""]
+            factor_tests(cells), "", "## The default, by the stated criterion", "",
+            "Gap: |median over seeds - paper| / |paper|; worst gap first, gaps within 1 point equal, the baseline "
+            f"({BASELINE[0]}, {BASELINE[1]}) kept on a tie" + ("; its cells on tasks the grid did not run it on are the "
+            "committed reproduction's (`table2_seeds.csv`)" if seeds is not None else "") + ".", "",
+            choice_markdown(judged), ""]
     write_markdown(out / "protocol.md", text)
     return out / "cells.csv"

@@ -21,3 +21,7 @@ done
 #       evaluation.progress=false hydra.run.dir=outputs/issue34/$task/cosyne11_validated/s$seed
 # cells.csv and protocol.md: python -m plasticrl.report protocol ROOT --out docs/results/protocol, ROOT holding
 # mountain_car/, acrobot/ (run 1) and cart_pole/ (run 2).
+
+# protocol.md redrawn from the committed cells (no run folder), with the default's criterion (docs/semantics.md,
+# "Choosing the default protocol"), today's protocol's other cells from the committed reproduction:
+#   python -m plasticrl.report protocol docs/results/protocol/cells.csv --seeds docs/results/reproduce/paper/table2_seeds.csv

@@ -46,3 +46,14 @@ $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
 #   python -m plasticrl.report redraw outputs/reproduce/paper docs/results/reproduce/paper
 # Every evolved cell equals the study's run of the same settings (docs/semantics.md, "make reproduce at the
 # paper's scale": the generated comparison over table2_seeds.csv and docs/results/study/cells.csv).
+
+# Run 2 (issue 34, started in session 19 on a5e4112, from a git worktree, nice 19, autogroup nice 19): the same
+# reproduction under the candidate protocol, whose cells decide the default by the criterion of docs/semantics.md
+# ("Choosing the default protocol"). The committed tables above stay the reproduction of the default until then.
+#   $PL +experiment=reproduce agent.seeds=3 hydra/launcher=local threads=1 \
+#       evolution.select=validated optimizer.scheme=cosyne11 \
+#       task=ns_mountain_car,cart_pole,mountain_car,acrobot,mountain_car_vp
+# Its state travels between machines as run 1's did, in a folder of its own:
+#   save:    I=docs/results/reproduce/paper/inflight2; rm -rf $I && cp -r outputs/reproduce/paper $I &&
+#            find $I -name plasticrl.runtime.lock -delete
+#   restore: mkdir -p outputs/reproduce/paper && cp -rn docs/results/reproduce/paper/inflight2/. outputs/reproduce/paper/

@@ -63,14 +63,16 @@ def compose_job(overrides: Mapping[str, Any] | Iterable[str] | None = None, conf
     return compose(override_strings(overrides, **kwargs), config_dir)
 
 
-def run_config(cfg: DictConfig, run_dir: str | Path) -> Result:
+def run_config(cfg: DictConfig, run_dir: str | Path, job=None) -> Result:
     """Validate ``cfg`` (every key, before anything is written), then run its job in ``run_dir``.
 
-    The ``plasticrl`` command calls this with Hydra's run directory. The job holds the directory's lock
-    (:mod:`plasticrl.runtime.lock`) while it runs: a second run in the same directory is refused. Each run appends
-    its line to the directory's ``provenance.jsonl`` (:func:`plasticrl.runtime.provenance.invocation`).
+    The ``plasticrl`` command calls this with Hydra's run directory, and with the ``job`` its check of the
+    command line already prepared from an equal config (so a config is validated once per process). The job holds
+    the directory's lock (:mod:`plasticrl.runtime.lock`) while it runs: a second run in the same directory is
+    refused. Each run appends its line to the directory's ``provenance.jsonl``
+    (:func:`plasticrl.runtime.provenance.invocation`).
     """
-    job = prepare(cfg)
+    job = prepare(cfg) if job is None else job
     set_threads(cfg)
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)

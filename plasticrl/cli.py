@@ -164,6 +164,21 @@ def sweep_jobs(overrides: list[str], config_dir: str | None, limit: int = 10_000
     return jobs, str(cfg.hydra.mode) in ("MULTIRUN", "RunMode.MULTIRUN")
 
 
+#: The job :func:`precheck` prepared for a single run, keyed by :func:`config_key` of its config: Hydra's task
+#: function composes the config again and takes this job when the two are equal, so the config is validated once.
+PREPARED: dict = {}
+
+
+def config_key(cfg: DictConfig) -> str | None:
+    """The resolved config as YAML (None where it does not resolve: no job is reused then)."""
+    from omegaconf import OmegaConf
+
+    try:
+        return OmegaConf.to_yaml(cfg, resolve=True)
+    except Exception:
+        return None
+
+
 def precheck(argv: list[str]) -> None:
     """Check the command line before Hydra creates any directory.
 
@@ -221,7 +236,10 @@ def precheck(argv: list[str]) -> None:
         dirs[run_dir] = job
         node_not_value(job, cfg, hydra_overrides, config_dir, where)
         try:
-            prepare(cfg)
+            key = None if multirun else config_key(cfg)  # before prepare resolves the config in place
+            prepared = prepare(cfg)
+            if key is not None:  # the one job runs in this process: Hydra's task function takes it (_app)
+                PREPARED[key] = prepared
             check_free(run_dir)
             check_writable(run_dir)
         except ConfigError as err:
@@ -395,7 +413,8 @@ def _app(cfg: DictConfig) -> None:
     for marker in (FAILED, INTERRUPTED):
         (out / marker).unlink(missing_ok=True)
     try:
-        result = run_config(cfg, out)  # validates everything before writing anything
+        # validates everything before writing anything, unless precheck prepared this very config
+        result = run_config(cfg, out, PREPARED.pop(config_key(cfg), None) if PREPARED else None)
     except Interrupted as sig:
         if multirun:
             try:
@@ -475,6 +494,7 @@ def main() -> None:
     argv = sys.argv[1:]
     SweepSummary.failed = 0  # this command's sweep only (main may be called again in one process)
     RUNNING.clear()
+    PREPARED.clear()
     with interruptible():
         try:
             precheck(argv)
@@ -487,6 +507,7 @@ def main() -> None:
             exit_now(sig.status)
         finally:
             RUNNING.clear()
+            PREPARED.clear()
     if SweepSummary.failed:
         sys.exit(1)
 

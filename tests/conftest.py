@@ -11,6 +11,11 @@ from plasticrl.config import compose
 from plasticrl.kernels.envs import build_task
 
 ROOT = Path(__file__).resolve().parent.parent
+
+if os.environ.get("PLASTICRL_COMPILE_LOG"):  # where the cold suite's time goes (tests/compile_log.py)
+    from .compile_log import install
+
+    install(os.environ["PLASTICRL_COMPILE_LOG"])
 TASKS = ("mountain_car", "mountain_car_vp", "ns_mountain_car", "acrobot", "cart_pole")
 
 

@@ -29,6 +29,28 @@ def test_rule_run_writes_online_parquet_same_for_1_and_2_threads(tmp_path, cli_e
     pd.testing.assert_frame_equal(frames[0], frames[1])
 
 
+def test_the_one_job_of_a_command_is_validated_once_and_runs_as_a_fresh_validation_would(tmp_path, monkeypatch):
+    """The command line's check prepares the job; Hydra's task function composes the config again and takes that
+    job when the two configs are equal, instead of preparing it a second time. The run's tables are those of a
+    job prepared afresh (the Python API's path)."""
+    import plasticrl.api
+    from plasticrl import cli
+    from plasticrl.jobs import experiment
+
+    calls = []
+    real = experiment.prepare
+    monkeypatch.setattr(experiment, "prepare", lambda cfg: (calls.append(1), real(cfg))[1])
+    monkeypatch.setattr(plasticrl.api, "prepare", experiment.prepare)
+    args = ["agent=rule", "agent.weights=paper", "task=acrobot", "threads=1", *TINY]
+    monkeypatch.setattr(sys, "argv", ["plasticrl", *args, f"hydra.run.dir={tmp_path / 'cli'}"])
+    cli.main()
+    assert len(calls) == 1 and cli.PREPARED == {}
+    plasticrl.api.run_config(plasticrl.api.compose_job(args), tmp_path / "api")
+    assert len(calls) == 2
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "cli" / "online.parquet"),
+                                  pd.read_parquet(tmp_path / "api" / "online.parquet"))
+
+
 def test_evolve_then_test_saved_rule(tmp_path, cli_env):
     out = tmp_path / "evo"
     res = plasticrl("task=mountain_car", "evolution.trials=2", "evolution.generations=3", "optimizer.population=12",

@@ -99,3 +99,22 @@ def test_no_default_of_the_packaged_config_is_written_again_in_code():
             if OmegaConf.select(package_defaults(), m.group(1), default=None) is not None:
                 found.append(f"{path.relative_to(pkg)}: {m.group(1)}")
     assert found == []
+
+
+def test_no_default_of_a_packaged_group_yaml_is_written_again_in_code():
+    """A literal ``default=`` for a key that a packaged task, optimiser or rule YAML sets (``task.fitness.mode``,
+    ``optimizer.scheme``, ``rule.share``) would be a second copy of that YAML's value: the code names the one
+    source instead (a constant or a settings dataclass's field), or reads the key unset as None."""
+    import re
+    from pathlib import Path
+
+    pkg = Path(__file__).resolve().parent.parent / "plasticrl"
+    composed = [compose_cfg(f"task={t}", f"optimizer={o}", f"rule={r}") for t, o, r in
+                [("mountain_car", "cosyne", "eq3"), ("cart_pole", "cma_cosyne", "eq2"), ("acrobot", "cosyne", "eq1"),
+                 ("ns_mountain_car", "cosyne", "abcd_synapse"), ("gym", "cosyne", "eq3")]]
+    found = []
+    for path in pkg.rglob("*.py"):
+        for m in re.finditer(r"OmegaConf\.select\(\s*\w+,\s*f?\"([\w.]+)\",\s*default=(\"[^\"]*\"|-?[\d.]+)", path.read_text()):
+            if any(OmegaConf.select(c, m.group(1), default=None) is not None for c in composed):
+                found.append(f"{path.relative_to(pkg)}: {m.group(1)} = {m.group(2)}")
+    assert found == []

@@ -32,6 +32,12 @@ INITS = ("ones", "normal", "uniform")
 _INIT_SALT = np.uint64(0x13198A2E03707344)
 
 
+def natural_share(form: int) -> str:
+    """The sharing a rule form has when its config does not say: one coefficient set per synapse for
+    ``abcd_synapse`` (form 5), one rule for every synapse otherwise (the paper)."""
+    return "synapse" if form == 5 else "all"
+
+
 @dataclass(frozen=True)
 class DeepSettings:
     """The policy's shape and the rule's sharing (``policy.*``, ``rule.share``), validated."""
@@ -51,8 +57,8 @@ class DeepSettings:
     @property
     def is_paper(self) -> bool:
         """Whether the policy is the paper's one layer, every weight starting at ``init_weight``, one rule for all."""
-        natural = "synapse" if self.form == 5 else "all"
-        return self.hidden == () and self.recurrent and self.init == "ones" and self.share == natural and self.form != 0
+        return self.hidden == () and self.recurrent and self.init == "ones" and self.share == natural_share(self.form) \
+            and self.form != 0
 
     update: str = "async"
 
@@ -98,7 +104,7 @@ def deep_settings(cfg, rule) -> DeepSettings:
     scale = float(as_number(setting(cfg, "policy.init_scale"), "policy.init_scale", low=0, above=True))
     form = int(rule.form)
     # rule.share lives in each rule's YAML; a rule config of one's own without it shares as its form can
-    share = OmegaConf.select(cfg, "rule.share", default="synapse" if form == 5 else "all")
+    share = OmegaConf.select(cfg, "rule.share", default=None) or natural_share(form)
     require(share in SHARE_NAMES, "rule.share", f"must be one of {list(SHARE_NAMES)}, got {share!r}")
     if form == 5:
         require(share == "synapse", "rule.share", f"rule=abcd_synapse is one coefficient set per synapse (share=synapse), "

@@ -228,8 +228,8 @@ def check_gym_job(cfg) -> None:
     from omegaconf import OmegaConf
 
     check_gym_agent(OmegaConf.select(cfg, "agent.name"))
-    mode = OmegaConf.select(cfg, "task.fitness.mode", default="sampled")
-    require(mode == "sampled", "task.fitness.mode",
+    mode = OmegaConf.select(cfg, "task.fitness.mode", default=None)  # unset: sampled, as evolve.prepare reads it
+    require(mode in (None, "sampled"), "task.fitness.mode",
             f"{mode!r} enumerates the tie-break branches, which assumes the tie-breaks are a trial's only randomness; a "
             f"gymnasium env has its own, so task=gym takes task.fitness.mode=sampled")
 

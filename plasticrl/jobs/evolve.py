@@ -54,6 +54,7 @@ from plasticrl.kernels.envs import Task
 from plasticrl.errors import ClusterLost, ConfigError, require
 from plasticrl.runtime.io import load_checkpoint, read_table, save_checkpoint, save_rule, with_run, write_parquet
 from plasticrl.optim import CMAES, CMACoSyNe, CoSyNe, OpenAIES
+from plasticrl.optim.settings import CoSyNeSettings
 from plasticrl.runtime.progress import Progress
 from plasticrl.kernels.rng import stream_seed
 from plasticrl.engine.branches import expected_returns
@@ -222,7 +223,7 @@ def make_backend(cfg: DictConfig, sim: Simulator):
     return RayBackend(sim, cfg.ray.address, cfg.ray.chunks)
 
 
-FITNESS_MODES = ("sampled", "expected")
+FITNESS_MODES = ("sampled", "expected")  # the first is the paper's (Section 3.5), taken where a task config omits the key
 SELECT = ("best_ever", "validated")
 #: the validation's seed stream under ``seed``: apart from training's (``1_000_003 + trial``) and the test's (``seed``)
 VALIDATION_STREAM = 3_000_017
@@ -396,7 +397,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
     f_episodes = config_int(cfg, "task.fitness.episodes")
     f_last = config_int(cfg, "task.fitness.last")
     require(f_last <= f_episodes, "task.fitness.last", f"must be <= task.fitness.episodes ({f_episodes}), got {f_last}")
-    f_mode = OmegaConf.select(cfg, "task.fitness.mode", default="sampled")
+    # a task config of one's own without the key scores as the paper does (every packaged task YAML says so)
+    f_mode = OmegaConf.select(cfg, "task.fitness.mode", default=None) or FITNESS_MODES[0]
     require(f_mode in FITNESS_MODES, "task.fitness.mode", f"must be one of {list(FITNESS_MODES)}, got {f_mode!r}")
     f_cap = config_int(cfg, "task.fitness.max_branches") if f_mode == "expected" else 64
     n_weights = genome_size(task, rule)  # the genome's length (abcd_synapse: 5 per synapse of this task)
@@ -495,8 +497,8 @@ def prepare(cfg: DictConfig, task: Task) -> Job:
         f0, x0, k0 = max(state["gen0"], key=lambda t: t[0])
         fF, xF, kF = max(state["best"], key=lambda t: t[0])
         meta = dict(task=task.name, optimizer=str(cfg.optimizer.name), seed=seed)
-        scheme = OmegaConf.select(cfg, "optimizer.scheme", default="jmlr")
-        if scheme != "jmlr":  # rule files of the default scheme stay as they were
+        scheme = OmegaConf.select(cfg, "optimizer.scheme", default=CoSyNeSettings.scheme)  # CMA-ES, OpenAI-ES: none
+        if scheme != CoSyNeSettings.scheme:  # rule files of the default scheme stay as they were
             meta["scheme"] = str(scheme)
         save_rule(out / "rule_gen0.json", x0, rule.form, rule.window, fitness=f0, evolutionary_trial=k0, generation=0,
                   n_synapses=task.n_synapses, **meta)

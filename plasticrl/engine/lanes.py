@@ -50,6 +50,7 @@ from plasticrl.kernels.envs.core import ACROBOT, CART_POLE, MAX_STATE, MOUNTAIN_
 from plasticrl.kernels.envs.family import FamilyHandle
 from plasticrl.kernels.policy import ARGMAX_NET, best_first, nth_best, output_activation, policy_forward, tie_pick
 from plasticrl.kernels.rng import stream_seed
+from plasticrl.kernels.rule_form import RuleFormHandle, spec_switches
 from plasticrl.kernels.rule import RESET_EPISODE, RESET_STEP, RESET_SYNAPSE, UPDATE_ASYNC, presynaptic, rule_update
 from plasticrl.kernels.simd import REGISTER, fetch_add, vany, vload, vsplat, vstore, vwhere, vzero, width_of
 
@@ -285,7 +286,7 @@ def _lanes_entry(L: int, FAST: int, R: int, spec):
     one spec takes about half as long as the all-forms machine's."""
     NW = max(1, int(numba.config.NUMBA_NUM_THREADS))  # workers; those past the running threads find no job left
     FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
-    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = spec_switches(spec)
     if len(spec.shape) != 2:
         raise ValueError(f"the lanes kernel needs KernelSpec.shape = (observed variables, actions), got {spec.shape!r}")
     D, N_OUT = (int(v) for v in spec.shape)
@@ -331,10 +332,10 @@ def lanes_kernel(spec, lanes: int = LANES, fast: bool = False, register: int = R
     outside the package is a handle of its own type, compiled the same way.
     """
     FAMILY = spec.family
-    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = spec_switches(spec)
     vals = (FAMILY, FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE)
-    if FORM not in (1, 2, 3, 4, 5):
-        raise ValueError(f"the lanes kernel runs rule forms 1 to 5, got form {FORM}")
+    if not isinstance(FORM, RuleFormHandle) and FORM not in (1, 2, 3, 4, 5):
+        raise ValueError(f"the lanes kernel runs rule forms 1 to 5 and outside ones, got form {FORM}")
     if not isinstance(FAMILY, FamilyHandle) and FAMILY not in (MOUNTAIN_CAR, ACROBOT, CART_POLE):
         raise ConfigError("task.family", f"unknown task family {FAMILY}")
     L = int(lanes)

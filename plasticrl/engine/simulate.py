@@ -31,6 +31,7 @@ from plasticrl.errors import require
 from plasticrl.kernels.simd.generic import LIBM, PORTABLE
 from plasticrl.kernels.policy import ARGMAX_NAMES, OUTPUT_NAMES, act, synapse_order
 from plasticrl.kernels.rng import stream_seed
+from plasticrl.kernels.rule_form import spec_switches
 from plasticrl.kernels.rule import (
     ABCD_TANH_WARNING,
     PRE_NAMES,
@@ -74,7 +75,7 @@ class KernelSpec(NamedTuple):
     """The switches fixed for a run; each combination is its own compiled kernel."""
 
     family: object  # an int (a built-in family) or a FamilyHandle (plasticrl.kernels.envs.family)
-    form: int
+    form: object  # an int (a built-in form) or a RuleFormHandle (plasticrl.kernels.rule_form)
     argmax: int
     pre_mode: int
     rule_reset: int
@@ -86,7 +87,7 @@ class KernelSpec(NamedTuple):
 
     @classmethod
     def of(cls, task: Task, rule: RuleSettings) -> "KernelSpec":
-        return cls(task.params.family, int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
+        return cls(task.params.family, rule.form if rule.outside else int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre],
                    RESET_NAMES[rule.state_reset], OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update],
                    (int(task.obs_dim), int(task.n_actions)))
 
@@ -225,7 +226,7 @@ def population_kernel(spec: KernelSpec, math: str = DEFAULT_MATH):
 @lru_cache(maxsize=None)
 def _population_kernel(spec: KernelSpec, MC: int):
     FAMILY = spec.family  # an int, or an outside family's handle (numba specialises on its type)
-    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = (int(v) for v in spec[1:7])
+    FORM, ARGMAX, PRE, RESET, OUTPUT, UPDATE = spec_switches(spec)
     if len(spec.shape) != 2:
         raise ValueError(f"the scalar kernel needs KernelSpec.shape = (observed variables, actions), got {spec.shape!r}")
     D, N_OUT = (int(v) for v in spec.shape)

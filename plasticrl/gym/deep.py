@@ -64,6 +64,8 @@ class DeepSettings:
 
     def check_deep(self, update: str, why: str) -> None:
         """The deep kernel runs static, Eq. 3 and the ABCD rules, asynchronously (one-line errors naming the key)."""
+        require(isinstance(self.form, int), "rule.form", f"a rule form of one's own ({getattr(self.form, 'name', '')!r}) "
+                                                         f"runs on the paper's one-layer policy; {why} use a built-in rule")
         require(self.form in DEEP_FORMS, "rule", f"rule={FORM_RULE_NAMES.get(self.form, self.form)} reads a look-ahead "
                                                  f"through the one layer's weights (Eq. 1/2); {why} use rule=eq3, abcd, "
                                                  f"abcd_mod, abcd_synapse or static")
@@ -102,7 +104,7 @@ def deep_settings(cfg, rule) -> DeepSettings:
     init = setting(cfg, "policy.init")
     require(init in INITS, "policy.init", f"must be one of {list(INITS)}, got {init!r}")
     scale = float(as_number(setting(cfg, "policy.init_scale"), "policy.init_scale", low=0, above=True))
-    form = int(rule.form)
+    form = rule.form if rule.outside else int(rule.form)
     # rule.share lives in each rule's YAML; a rule config of one's own without it shares as its form can
     share = OmegaConf.select(cfg, "rule.share", default=None) or natural_share(form)
     require(share in SHARE_NAMES, "rule.share", f"must be one of {list(SHARE_NAMES)}, got {share!r}")

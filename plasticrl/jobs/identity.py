@@ -76,6 +76,8 @@ PAPER_SHAPE = {"policy": {"hidden": [], "recurrent": True, "init": "ones"}}
 
 
 def drop_paper_shape(body: dict) -> None:
+    from plasticrl.gym.deep import natural_share
+
     pol, rule = body.get("policy"), body.get("rule")
     if isinstance(pol, dict):
         for key, value in PAPER_SHAPE["policy"].items():
@@ -84,7 +86,7 @@ def drop_paper_shape(body: dict) -> None:
         if "init" not in pol:  # the scale of a random start means nothing under init=ones
             pol.pop("init_scale", None)
     if isinstance(rule, dict) and "share" in rule:
-        if rule["share"] == ("synapse" if rule.get("form") == 5 else "all"):
+        if rule["share"] == natural_share(rule.get("form")):
             rule.pop("share")
 
 

@@ -49,6 +49,7 @@ state is read one step after it is written, so a reset every step would zero it 
 that is ``synapse``, and accepting it would make the default ``step`` silently drop the recurrence).
 """
 
+import operator
 import warnings
 from dataclasses import dataclass
 
@@ -56,6 +57,7 @@ from numba import types
 from numba.extending import overload
 
 from plasticrl.errors import require
+from plasticrl.kernels.rule_form import RuleFormHandle, RuleFormType, load_rule_form
 from plasticrl.kernels.policy import ARGMAX_NAMES, ARGMAX_NET, OUTPUT_NAMES, first_argmax, output_activation, policy_forward
 from plasticrl.kernels.simd.generic import fabs, ld, per_step, splat, st, where
 
@@ -87,7 +89,10 @@ FORM_RULE_NAMES = {0: "static", 1: "eq1", 2: "eq2", 3: "eq3", 4: "abcd or abcd_m
 
 def rule_input_names(form: int, window: int = 1, n_synapses: int | None = None) -> list[str]:
     """Names of the rule's weights, in the order of the weight vector. ``form=5`` needs ``n_synapses``
-    (its names are ``s<j * n_in + k>.<coefficient>``)."""
+    (its names are ``s<j * n_in + k>.<coefficient>``); an outside form's (:mod:`plasticrl.kernels.rule_form`) are its
+    module's ``WEIGHT_NAMES``."""
+    if isinstance(form, RuleFormHandle):
+        return form.weight_names
     if form == 4:
         return list(ABCD_NAMES)
     if form == 5:
@@ -121,9 +126,10 @@ def rule_size(form: int, window: int = 1, n_synapses: int | None = None) -> int:
 
 @dataclass(frozen=True)
 class RuleSettings:
-    """The rule form and the readings the paper leaves open, as chosen in ``conf/rule`` and ``policy``."""
+    """The rule form and the readings the paper leaves open, as chosen in ``conf/rule`` and ``policy``. ``form``: a
+    built-in form's int, or an outside form's dotted module path (made its :class:`RuleFormHandle` here)."""
 
-    form: int = 3
+    form: object = 3
     window: int = 1
     state_reset: str = "step"  # synapse | step | episode | trial
     recurrent_pre: str = "input"  # input (o_{t-1}) | current (o_t)
@@ -138,6 +144,11 @@ class RuleSettings:
     normalise: str = "none"  # none | max_abs (W / max|W| after every step: Najarro & Risi's; the ABCD files' default)
 
     def __post_init__(self):
+        if isinstance(self.form, str):
+            object.__setattr__(self, "form", load_rule_form(self.form))
+        if isinstance(self.form, RuleFormHandle):
+            self._check_outside()
+            return
         require(self.form in FORMS, "rule.form", f"must be 0 (static), 1, 2, 3 (Eq. 1/2/3), 4 (ABCD shared) or 5 (ABCD per synapse), got {self.form!r}")
         require(self.modulation in MODULATION_NAMES, "rule.modulation", f"must be one of {list(MODULATION_NAMES)}, got {self.modulation!r}")
         require(self.normalise in NORMALISE_NAMES, "rule.normalise", f"must be one of {list(NORMALISE_NAMES)}, got {self.normalise!r}")
@@ -161,6 +172,27 @@ class RuleSettings:
                     f"episode or trial")
             if self.output == "tanh":
                 warnings.warn(SYNC_TANH_WARNING, UserWarning, stacklevel=3)
+
+    def _check_outside(self) -> None:
+        """What an outside form runs with: the ordered asynchronous sweep of one genome (the module doc)."""
+        name = self.form.name
+        require(self.update == "async", "rule.update", f"the rule form {name!r} runs in the ordered asynchronous sweep; "
+                                                       f"leave rule.update=async")
+        require(self.window == 1, "rule.window", f"the rule form {name!r} has no history window; leave rule.window=1")
+        require(self.modulation == "none", "rule.modulation", f"modulation applies to the ABCD forms; the rule form {name!r} "
+                                                              f"takes the reward as its input r")
+        for key, value, allowed in (("rule.state_reset", self.state_reset, RESET_NAMES),
+                                    ("rule.recurrent_pre", self.recurrent_pre, PRE_NAMES),
+                                    ("policy.argmax", self.argmax, ARGMAX_NAMES), ("policy.output", self.output, OUTPUT_NAMES),
+                                    ("rule.normalise", self.normalise, NORMALISE_NAMES)):
+            require(value in allowed, key, f"must be one of {list(allowed)}, got {value!r}")
+        require(self.order_major in ("output", "input"), "policy.order", f"must be 'output' or 'input', got {self.order_major!r}")
+        require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
+
+    @property
+    def outside(self) -> bool:
+        """Whether the form is a module of one's own (:mod:`plasticrl.kernels.rule_form`)."""
+        return isinstance(self.form, RuleFormHandle)
 
     @property
     def n_weights(self) -> int:
@@ -526,5 +558,38 @@ rule_update = _rule_step()
 @overload(rule_update, prefer_literal=True, inline="always")
 def _rule_update(FORM, UPDATE, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, nxt, hist, sync_hist, r, w,
                  y, mod, norm, z=0.0, mc=0):
+    if isinstance(FORM, RuleFormType):
+        return _outside_step(FORM.module.synapse)
     lit = lambda t: t.literal_value if isinstance(t, types.IntegerLiteral) else None  # noqa: E731
     return _rule_step(lit(FORM), lit(UPDATE))
+
+
+def _outside_step(synapse):
+    """``rule_update`` for an outside form: the ordered sweep of :func:`sweep_eq3`, each synapse's change the
+    module's ``synapse`` (:mod:`plasticrl.kernels.rule_form`), then the normalisation."""
+
+    def rule_update(FORM, UPDATE, RECUR, EACH, ARGMAX, OUTPUT, PRE, W, Y, rows, cols, un, d, pre, out, nxt, hist, sync_hist,
+                    r, w, y, mod, norm, z=0.0, mc=0):
+        zero = splat(0.0, z)
+        n_in = pre.shape[0]
+        for s in range(rows.shape[0]):
+            j = rows[s]
+            k = cols[s]
+            idx = j * n_in + k
+            if EACH:
+                y = zero
+            wv = ld(W, idx, z)
+            y = synapse(ld(pre, k, z), ld(out, j, z), wv, r, w, y, z)
+            st(W, idx, wv + y)
+        if norm:
+            normalise_max_abs(W, z)
+        return y
+
+    return rule_update
+
+
+@overload(operator.eq)
+def _form_is(a, b):
+    """``FORM == 1`` in a kernel whose form is an outside one: never (its branches are the built-in forms')."""
+    if isinstance(a, RuleFormType) and isinstance(b, types.Integer):
+        return lambda a, b: False

@@ -216,8 +216,11 @@ def reference_abcd_trial(task: Task, rule: RuleSettings, w, n_episodes: int, see
 
 def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: int, individual: int = 0, trial: int = 0):
     """One RL trial in plain Python; returns ``(returns[E], steps[E], final policy weights)``.
-    ``rule.update=sync`` goes to :func:`reference_sync_trial`, the ABCD forms to :func:`reference_abcd_trial`."""
-    if rule.form >= 4:
+    ``rule.update=sync`` goes to :func:`reference_sync_trial`, the ABCD forms to :func:`reference_abcd_trial`. An outside
+    form (:mod:`plasticrl.kernels.rule_form`) takes each synapse's change from its module's ``synapse``, called in
+    Python; everything around it (order, resets, episodes, ties) is this function's."""
+    outside = rule.form.module.synapse.py_func if rule.outside else None
+    if outside is None and rule.form >= 4:
         return reference_abcd_trial(task, rule, w, n_episodes, seed, individual, trial)
     if rule.update == "sync":
         return reference_sync_trial(task, rule, w, n_episodes, seed, individual, trial)
@@ -260,6 +263,10 @@ def reference_trial(task: Task, rule: RuleSettings, w, n_episodes: int, seed: in
             for idx, (j, k) in enumerate(order):
                 if rule.state_reset == "synapse":
                     y = 0.0
+                if outside is not None:
+                    y = float(outside(float(pre[k]), float(out[j]), float(W[j, k]), rs, w, y))
+                    W[j, k] += y
+                    continue
                 if rule.form == 3:
                     inputs = [pre[k], out[j], W[j, k], rs]
                 elif rule.form == 2:

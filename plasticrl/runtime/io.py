@@ -21,6 +21,7 @@ import pandas as pd
 
 from plasticrl.errors import ConfigError, WriteError
 from plasticrl.kernels.rule import FORM_RULE_NAMES, rule_input_names
+from plasticrl.kernels.rule_form import form_key
 
 
 def _umask() -> int:
@@ -142,7 +143,7 @@ def save_rule(path: Path, weights: np.ndarray, form: int, window: int, n_synapse
     policy's synapse count, which form 5's (abcd_synapse) names and length need."""
     names = rule_input_names(form, window, n_synapses)
     body = {
-        "form": int(form),
+        "form": form_key(form),
         "window": int(window),
         "weights": [float(v) for v in np.asarray(weights, dtype=np.float64)],
         "names": names,
@@ -164,12 +165,14 @@ def load_rule(path: str, form: int, window: int, key: str = "agent.weights", n_s
     try:
         body = json.loads(p.read_text())
         weights = np.asarray(body["weights"], dtype=np.float64)
-        form_saved = int(body["form"]) if "form" in body else form
+        form_saved = body["form"] if "form" in body else form_key(form)
+        form_saved = form_saved if isinstance(form_saved, str) else int(form_saved)
     except (ValueError, KeyError, TypeError, OSError) as err:
         raise ConfigError(key, f"{str(p)!r} is not a rule file (JSON with a 'weights' list): {type(err).__name__}") from None
-    if form_saved != form:
-        raise ConfigError(key, f"{str(p)!r} is a rule of form {form_saved}; the run is configured for form {form} "
-                               f"(set rule={FORM_RULE_NAMES.get(form_saved, form_saved)})")
+    if form_saved != form_key(form):
+        raise ConfigError(key, f"{str(p)!r} is a rule of form {form_saved}; the run is configured for form {form_key(form)} "
+                               + (f"(set rule.form={form_saved}, or a rule config naming it)" if isinstance(form_saved, str)
+                                  else f"(set rule={FORM_RULE_NAMES.get(form_saved, form_saved)})"))
     n = int(n_weights) if n_weights is not None else len(rule_input_names(form, window, n_synapses))
     if weights.ndim != 1 or weights.shape[0] != n:
         on = f" on a policy of {n_synapses} synapses" if form in (0, 5) or n_weights is not None else ""

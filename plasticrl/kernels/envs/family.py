@@ -68,16 +68,16 @@ class FamilyHandle:
         self.name, self.path, self.digest = str(name), str(path), str(digest)
 
     def __reduce__(self):
-        return (FamilyHandle, (self.name, self.path, self.digest))
+        return (type(self), (self.name, self.path, self.digest))
 
     def __eq__(self, other):
-        return isinstance(other, FamilyHandle) and (self.name, self.digest) == (other.name, other.digest)
+        return type(other) is type(self) and (self.name, self.digest) == (other.name, other.digest)
 
     def __hash__(self):
-        return hash((self.name, self.digest))
+        return hash((type(self).__name__, self.name, self.digest))
 
     def __repr__(self):
-        return f"FamilyHandle({self.name!r}, digest {self.digest})"
+        return f"{type(self).__name__}({self.name!r}, digest {self.digest})"
 
     @property
     def module(self) -> ModuleType:

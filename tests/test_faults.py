@@ -547,8 +547,11 @@ def test_sigterm_in_training_under_the_default_display_is_one_line_and_the_rerun
 
 @pytest.mark.parametrize("how", ["pipe", "pty"])
 def test_sigterm_in_testing_under_the_default_display_is_one_line_and_the_rerun_ends_equal(how, tmp_path, cli_env):
-    args = ["agent=rule", "agent.weights=paper", "task=acrobot", "evaluation.memo=false", "evaluation.trials=40",
-            "evaluation.episodes=50", "threads=1"]
+    # long enough that the signal lands in the phase: 12,000 episodes of 1,000 steps (Table 4's mountain car rule
+    # does not reach the goal under the default reading), about 2 s here; acrobot's 2,000 short episodes ended
+    # before the signal on a fast, idle machine (the rerun then found online.parquet written)
+    args = ["agent=rule", "agent.weights=paper", "task=mountain_car", "evaluation.memo=false", "evaluation.trials=40",
+            "evaluation.episodes=300", "threads=1"]
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert plasticrl(*args, "evaluation.progress=false", f"hydra.run.dir={whole}", env=cli_env).returncode == 0
     proc, read = start_shown([*args, f"hydra.run.dir={cut}"], how, cli_env)

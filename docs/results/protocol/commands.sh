@@ -25,3 +25,13 @@ done
 # protocol.md redrawn from the committed cells (no run folder), with the default's criterion (docs/semantics.md,
 # "Choosing the default protocol"), today's protocol's other cells from the committed reproduction:
 #   python -m plasticrl.report protocol docs/results/protocol/cells.csv --seeds docs/results/reproduce/paper/table2_seeds.csv
+
+# Run 3 (sessions 17-19's NS runs were lost with their machines; restarted in session 20 on dd0a347, from a worktree,
+# three at a time on two cores, nice 19): the NS rows, seeds 0-2, under validated + cosyne11, as run 2's command.
+# Their state travels with the repository until they finish:
+#   save:    I=docs/results/protocol/inflight; rm -rf $I && mkdir -p $I && cp -r outputs/issue34/ns_mountain_car $I/ &&
+#            find $I -name plasticrl.runtime.lock -delete
+#   restore: mkdir -p outputs/issue34 && cp -rn docs/results/protocol/inflight/. outputs/issue34/
+# then the command above for each seed: training resumes from its checkpoint. A checkpoint here also resumes inside
+# the reproduction's cell (outputs/reproduce/paper/ns_mountain_car/evolve, evolve_s1, evolve_s2): the two configs'
+# config_hash is the same (their run_id differs, so finished tables are not moved, only checkpoints).

@@ -1,0 +1,6 @@
+- task=ns_mountain_car
+- optimizer.scheme=cosyne11
+- evolution.select=validated
+- seed=0
+- threads=1
+- evaluation.progress=false

@@ -1,7 +1,8 @@
 """A rule form of one's own (plasticrl.kernels.rule_form; docs/extending.md, "A rule form"): one module, named in a
 rule YAML's ``form``. Eq. 3 written that way (examples/rules/eq3_again.py) gives rule=eq3's numbers to the bit; a
 rule with a hidden layer (examples/rules/hidden_rule.py) on the lane kernel equals the plain-Python oracle; the CLI
-evolves it, saves its rule file and tests it again; a malformed module is a one-line error naming rule.form."""
+evolves it, saves its rule file and tests it again; task=gym runs it as the fused kernel does; a malformed module
+is a one-line error naming rule.form."""
 
 import json
 import textwrap
@@ -112,3 +113,15 @@ def test_a_bad_outside_form_setting_is_one_line_exit_2_nothing_written(override,
     lines = res.stderr.strip().splitlines()
     assert res.returncode == 2 and len(lines) == 1 and message in lines[0], res.stderr
     assert not out.exists()
+
+
+def test_task_gym_runs_the_outside_form_as_the_fused_kernel_does(mountain_car):
+    """Through gymnasium (plasticrl/MountainCar-v0, the agent-step kernel) and through the fused scalar kernel, the
+    hidden-layer rule gives the same returns, steps, final weights and tie logs."""
+    from tests.test_gym_task import assert_same_jobs, pair
+
+    fused, gym = pair("mountain_car", reading=("rule.form=hidden_rule",))
+    assert fused.rule.outside and gym.rule.outside and fused.n_weights == gym.n_weights == 14
+    W = np.random.default_rng(9).normal(size=(3, 14))
+    rows = np.arange(3)
+    assert_same_jobs(fused.run_jobs(W, rows, rows, rows, 3, 4), gym.run_jobs(W, rows, rows, rows, 3, 4))

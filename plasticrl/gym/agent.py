@@ -164,10 +164,7 @@ def agent_kernel(form: int, argmax: int, pre_mode: int, rule_reset: int, output:
 
 def kernel_for(rule: RuleSettings):
     """:func:`agent_kernel` for ``rule``'s switches (the names :class:`~plasticrl.engine.simulate.KernelSpec` reads)."""
-    require(not rule.outside, "rule.form", f"the rule form {getattr(rule.form, 'name', '')!r} of one's own runs on our tasks' "
-                                           f"kernels (task=mountain_car, acrobot, cart_pole, a task family); task=gym and "
-                                           f"PlasticAgent take the built-in forms")
-    return agent_kernel(int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre], RESET_NAMES[rule.state_reset],
+    return agent_kernel(rule.form if rule.outside else int(rule.form), ARGMAX_NAMES[rule.argmax], PRE_NAMES[rule.recurrent_pre], RESET_NAMES[rule.state_reset],
                         OUTPUT_NAMES[rule.output], UPDATE_NAMES[rule.update], rule.modulation == "reward",
                         rule.normalise == "max_abs")
 

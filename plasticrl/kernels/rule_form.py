@@ -14,10 +14,10 @@ vocabulary, compiled for a float64 and for a lane vector, as a task family's ``s
 
 Every other reading is the paper's machinery around it, as for Eq. 3: the ordered asynchronous sweep over the
 synapses (``policy.order``, ``policy.bias_position``), ``rule.state_reset``, ``rule.recurrent_pre``,
-``rule.normalise``, the output layer, the tie-breaks; the scalar and the lane kernels and the plain-Python
-oracle (:func:`plasticrl.oracle.reference.reference_trial`, which calls ``synapse``'s Python function) all run
-it. It takes no look-ahead (Eq. 1/2's ``t+1`` inputs), no synchronous update and no deep policy: those refuse it
-with a one-line error naming the key.
+``rule.normalise``, the output layer, the tie-breaks; the scalar, lane and agent-step (``task=gym``) kernels and
+the plain-Python oracle (:func:`plasticrl.oracle.reference.reference_trial`, which calls ``synapse``'s Python
+function) all run it. It takes no look-ahead (Eq. 1/2's ``t+1`` inputs), no synchronous update and no deep
+policy: those refuse it with a one-line error naming the key.
 
 How the kernels reach it: as a task family's module does (:mod:`plasticrl.kernels.envs.family`). The kernels
 receive a :class:`RuleFormHandle` where a built-in form is an int; numba types it as :class:`RuleFormType`,

@@ -122,17 +122,24 @@ def test_the_protocol_grid_summary_reads_each_run_folder_as_its_tables_say(tmp_p
     for (scheme, select), extra in cells.items():
         for seed in (0, 1):
             overrides = [*small, f"optimizer.scheme={scheme}", f"evolution.select={select}", f"seed={seed}", *extra]
-            out = tmp_path / "mountain_car" / f"{scheme}_{select}" / f"s{seed}"
+            out = tmp_path / scheme / "mountain_car" / f"{scheme}_{select}" / f"s{seed}"  # two roots: jmlr/, cosyne11/
             cfg = compose_cfg(*overrides)
             prepare(cfg.copy()).run(out)
             (out / ".hydra").mkdir()
             OmegaConf.save(cfg, out / ".hydra" / "config.yaml")
             OmegaConf.save(OmegaConf.create(overrides), out / ".hydra" / "overrides.yaml")
-    assert report_main(["protocol", str(tmp_path), "--out", str(tmp_path / "sum")]) == 0
+    # one root's cells, committed; the other root's runs join them later (--add), a run already there replaced
+    assert report_main(["protocol", str(tmp_path / "jmlr"), "--out", str(tmp_path / "first")]) == 0
+    first = pd.read_csv(tmp_path / "first" / "cells.csv")
+    assert len(first) == 2 and set(first["scheme"]) == {"jmlr"}
+    stale = first.assign(scheme="cosyne11", select="validated", last=1.0).iloc[:1]  # seed 0 of the other cell, stale
+    pd.concat([first, stale]).to_csv(tmp_path / "first" / "cells.csv", index=False)
+    assert report_main(["protocol", str(tmp_path / "first" / "cells.csv"), "--add", str(tmp_path / "cosyne11"),
+                        "--out", str(tmp_path / "sum")]) == 0
     got = pd.read_csv(tmp_path / "sum" / "cells.csv")
-    assert len(got) == 4 and set(got["scheme"]) == {"jmlr", "cosyne11"}
+    assert len(got) == 4 and set(got["scheme"]) == {"jmlr", "cosyne11"} and 1.0 not in set(got["last"])
     for row in got.itertuples():
-        run = tmp_path / "mountain_car" / f"{row.scheme}_{row.select}" / f"s{row.seed}"
+        run = tmp_path / row.scheme / "mountain_car" / f"{row.scheme}_{row.select}" / f"s{row.seed}"
         online = pd.read_parquet(run / "online.parquet")
         final = online[online["agent"] == "rule_final"]
         assert row.last == pytest.approx(final[final["episode"] >= 12 - 12].groupby("trial")["return"].mean().mean())

@@ -10,7 +10,7 @@
                                                          one transfer / general / leave-one-out report over several runs
     python -m plasticrl.report families ROOT [--out O] [--figure F.png]
                                                          the families grid's cells.csv, curves.csv, table and figure
-    python -m plasticrl.report protocol ROOT|CELLS.csv [--out O] [--seeds S]   issue 34's grid (selection x CoSyNe scheme): cells.csv, protocol.md
+    python -m plasticrl.report protocol ROOT|CELLS.csv [--add R ...] [--out O] [--seeds S]   issue 34's grid (selection x CoSyNe scheme): cells.csv, protocol.md
     python -m plasticrl.report continuous ROOT [--out O] issue 35's grid (rule kinds on continuous control): cells.csv, continuous.md
 
 ``redraw`` may be named too (``python -m plasticrl.report redraw DIR``). A bad folder is a one-line error
@@ -86,7 +86,7 @@ def _families(args, argv) -> int:
 def _protocol(args, argv) -> int:
     from plasticrl.report.protocol import write_protocol
 
-    print(f"wrote {write_protocol(Path(args.root), Path(args.out) if args.out else None, Path(args.seeds) if args.seeds else None)}")
+    print(f"wrote {write_protocol(Path(args.root), Path(args.out) if args.out else None, Path(args.seeds) if args.seeds else None, [Path(a) for a in args.add or ()])}")
     return 0
 
 
@@ -130,6 +130,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("root", help="the grid's folder (<task>/<scheme>_<select>/s<seed>/ run folders)")
     p.add_argument("--out", help="where cells.csv and protocol.md go (default: ROOT)")
     p.add_argument("--seeds", help="a table2_seeds.csv: the baseline's cells on tasks the grid did not run it on")
+    p.add_argument("--add", action="append", metavar="R", help="a folder of runs made later (the same layout): its cells "
+                                                               "join ROOT's, a cell and seed already there replaced")
     p.set_defaults(run=_protocol)
     p = sub.add_parser("continuous", help="issue 35's grid: rule kinds on continuous control, training and changed bodies")
     p.add_argument("root", help="the grid's folder (<env>/<rule>/s<seed>/ run folders, each with its ood/ test)")

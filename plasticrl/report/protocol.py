@@ -211,11 +211,23 @@ def choice_markdown(cells: pd.DataFrame, min_seeds: int = 3) -> str:
                         if short else []))
 
 
-def write_protocol(root: Path, out: Path | None = None, seeds: Path | None = None) -> Path:
+CELL_KEY = ["task", "scheme", "select", "tag", "seed"]
+
+
+def merge_cells(cells: pd.DataFrame, new: pd.DataFrame) -> pd.DataFrame:
+    """``cells`` with ``new``'s rows added, a row of the same cell and seed (:data:`CELL_KEY`) replaced by ``new``'s."""
+    key = lambda df: pd.MultiIndex.from_frame(df[CELL_KEY].astype(str))  # noqa: E731
+    kept = cells[~key(cells).isin(key(new))]
+    merged = pd.concat([kept, new], ignore_index=True)
+    return merged.sort_values(CELL_KEY, kind="stable").reset_index(drop=True)
+
+
+def write_protocol(root: Path, out: Path | None = None, seeds: Path | None = None, add=()) -> Path:
     """``cells.csv`` and ``protocol.md`` from the run folders under ``root`` (into ``out``, default ``root``), or
-    ``protocol.md`` from ``root`` when it is a ``cells.csv`` (into its folder by default);
-    ``seeds``, a ``table2_seeds.csv``, adds the baseline's cells on tasks the grid did not run it on (to the
-    criterion only: ``cells.csv`` keeps the grid's runs)."""
+    ``protocol.md`` from ``root`` when it is a ``cells.csv`` (into its folder by default); ``add``: folders whose
+    finished runs join ``root``'s cells (a cell and seed already there replaced), so runs made later, on another
+    machine, join the committed ``cells.csv``; ``seeds``, a ``table2_seeds.csv``, adds the baseline's cells on tasks
+    the grid did not run it on (to the criterion only: ``cells.csv`` keeps the grid's runs)."""
     root = Path(root)
     if root.suffix == ".csv":  # a committed cells.csv: protocol.md redrawn from it, no run folder needed
         out = Path(out or root.parent)
@@ -224,8 +236,10 @@ def write_protocol(root: Path, out: Path | None = None, seeds: Path | None = Non
     else:
         out = Path(out or root)
         cells = summarise(root)
+    for folder in add:
+        cells = merge_cells(cells, summarise(Path(folder)))
     out.mkdir(parents=True, exist_ok=True)
-    if root.suffix != ".csv" or root.resolve() != (out / "cells.csv").resolve():
+    if root.suffix != ".csv" or add or root.resolve() != (out / "cells.csv").resolve():
         write_csv(cells, out / "cells.csv", index=False)
     judged = cells if seeds is None else pd.concat([cells, baseline_cells(pd.read_csv(seeds), cells)], ignore_index=True)
     text = ["# Issue 34: the final rule's selection and the CoSyNe scheme", "",

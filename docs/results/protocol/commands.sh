@@ -35,3 +35,7 @@ done
 # then the command above for each seed: training resumes from its checkpoint. A checkpoint here also resumes inside
 # the reproduction's cell (outputs/reproduce/paper/ns_mountain_car/evolve, evolve_s1, evolve_s2): the two configs'
 # config_hash is the same (their run_id differs, so finished tables are not moved, only checkpoints).
+# When they finish, their rows join the committed cells.csv and protocol.md is redrawn (the criterion then judges
+# cosyne11 + validated on all four tasks):
+#   python -m plasticrl.report protocol docs/results/protocol/cells.csv --add outputs/issue34 \
+#       --seeds docs/results/reproduce/paper/table2_seeds.csv

@@ -23,6 +23,8 @@ How the kernels reach it: as a task family's module does (:mod:`plasticrl.kernel
 receive a :class:`RuleFormHandle` where a built-in form is an int; numba types it as :class:`RuleFormType`,
 whose name carries the module's name and its source digest, and ``rule_update`` resolves it to the module's
 ``synapse`` at compile time, so each kernel is specialised for the form, cached on disk under that digest.
+A run's identity (its ``run_id``, its checkpoint's settings) holds the module's name, as a family's does, not its
+source: edit the module and start a new run directory rather than resume one made before the edit.
 """
 
 from types import ModuleType

@@ -30,11 +30,9 @@ source: edit the module and start a new run directory rather than resume one mad
 from types import ModuleType
 
 from numba import types
-from numba.core.imputils import lower_constant
-from numba.extending import NativeValue, models, register_model, typeof_impl, unbox
 
 from plasticrl.errors import ConfigError
-from plasticrl.kernels.envs.family import FamilyHandle, _digest, _is_jitted, _module_at, outside_module
+from plasticrl.kernels.envs.family import FamilyHandle, _digest, _is_jitted, _module_at, outside_module, register_handle
 
 KEY = "rule.form"
 
@@ -61,22 +59,7 @@ class RuleFormType(types.Type):
         return _module_at(self.form_name, self.path)
 
 
-@typeof_impl.register(RuleFormHandle)
-def _typeof_handle(val, c):
-    return RuleFormType(val.name, val.path, val.digest)
-
-
-register_model(RuleFormType)(models.OpaqueModel)
-
-
-@lower_constant(RuleFormType)
-def _lower_handle(context, builder, ty, pyval):  # a handle captured by a kernel's closure
-    return context.get_dummy_value()
-
-
-@unbox(RuleFormType)
-def _unbox_handle(typ, obj, c):
-    return NativeValue(c.context.get_dummy_value())
+register_handle(RuleFormHandle, RuleFormType)
 
 
 def load_rule_form(name: str) -> RuleFormHandle:

@@ -96,22 +96,16 @@ class FamilyType(types.Type):
         return _module_at(self.family_name, self.path)
 
 
-@typeof_impl.register(FamilyHandle)
-def _typeof_handle(val, c):
-    return FamilyType(val.name, val.path, val.digest)
+def register_handle(handle_cls, type_cls) -> None:
+    """numba's view of a module handle (a family's, a rule form's): ``type_cls(name, path, digest)`` its type, no data
+    at run time, whether captured by a kernel's closure (a constant) or passed in (unboxed)."""
+    typeof_impl.register(handle_cls)(lambda val, c: type_cls(val.name, val.path, val.digest))
+    register_model(type_cls)(models.OpaqueModel)
+    lower_constant(type_cls)(lambda context, builder, ty, pyval: context.get_dummy_value())
+    unbox(type_cls)(lambda typ, obj, c: NativeValue(c.context.get_dummy_value()))
 
 
-register_model(FamilyType)(models.OpaqueModel)
-
-
-@lower_constant(FamilyType)
-def _lower_handle(context, builder, ty, pyval):  # a handle captured by a kernel's closure
-    return context.get_dummy_value()
-
-
-@unbox(FamilyType)
-def _unbox_handle(typ, obj, c):  # a handle passed in (TaskParams.family)
-    return NativeValue(c.context.get_dummy_value())
+register_handle(FamilyHandle, FamilyType)
 
 
 def add_search_dir(config_dir) -> None:

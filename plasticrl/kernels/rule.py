@@ -146,17 +146,23 @@ class RuleSettings:
     def __post_init__(self):
         if isinstance(self.form, str):
             object.__setattr__(self, "form", load_rule_form(self.form))
-        if isinstance(self.form, RuleFormHandle):
-            self._check_outside()
-            return
-        require(self.form in FORMS, "rule.form", f"must be 0 (static), 1, 2, 3 (Eq. 1/2/3), 4 (ABCD shared) or 5 (ABCD per synapse), got {self.form!r}")
+        if not self.outside:
+            require(self.form in FORMS, "rule.form", f"must be 0 (static), 1, 2, 3 (Eq. 1/2/3), 4 (ABCD shared) or 5 (ABCD per synapse), got {self.form!r}")
         require(self.modulation in MODULATION_NAMES, "rule.modulation", f"must be one of {list(MODULATION_NAMES)}, got {self.modulation!r}")
         require(self.normalise in NORMALISE_NAMES, "rule.normalise", f"must be one of {list(NORMALISE_NAMES)}, got {self.normalise!r}")
-        require(self.form >= 4 or self.modulation == "none", "rule.modulation",
-                f"the Eq. 1/2/3 rules take the reward as an input; modulation applies to the ABCD forms (4, 5), got {self.modulation!r}")
-        require(self.form < 4 or self.update == "async", "rule.update",
-                "the ABCD rules read no weight and keep no rule state, so every order gives the same update: sync would be "
-                "the same rule; leave rule.update=async")
+        if self.outside:  # the ordered asynchronous sweep of one genome (plasticrl.kernels.rule_form)
+            name = self.form.name
+            require(self.update == "async", "rule.update", f"the rule form {name!r} runs in the ordered asynchronous sweep; "
+                                                           f"leave rule.update=async")
+            require(self.window == 1, "rule.window", f"the rule form {name!r} has no history window; leave rule.window=1")
+            require(self.modulation == "none", "rule.modulation", f"modulation applies to the ABCD forms; the rule form "
+                                                                  f"{name!r} takes the reward as its input r")
+        else:
+            require(self.form >= 4 or self.modulation == "none", "rule.modulation",
+                    f"the Eq. 1/2/3 rules take the reward as an input; modulation applies to the ABCD forms (4, 5), got {self.modulation!r}")
+            require(self.form < 4 or self.update == "async", "rule.update",
+                    "the ABCD rules read no weight and keep no rule state, so every order gives the same update: sync would be "
+                    "the same rule; leave rule.update=async")
         require(isinstance(self.window, int) and not isinstance(self.window, bool) and self.window >= 1, "rule.window", f"must be an integer >= 1, got {self.window!r}")
         require(self.state_reset in RESET_NAMES, "rule.state_reset", f"must be one of {list(RESET_NAMES)}, got {self.state_reset!r}")
         require(self.recurrent_pre in PRE_NAMES, "rule.recurrent_pre", f"must be one of {list(PRE_NAMES)}, got {self.recurrent_pre!r}")
@@ -172,22 +178,6 @@ class RuleSettings:
                     f"episode or trial")
             if self.output == "tanh":
                 warnings.warn(SYNC_TANH_WARNING, UserWarning, stacklevel=3)
-
-    def _check_outside(self) -> None:
-        """What an outside form runs with: the ordered asynchronous sweep of one genome (the module doc)."""
-        name = self.form.name
-        require(self.update == "async", "rule.update", f"the rule form {name!r} runs in the ordered asynchronous sweep; "
-                                                       f"leave rule.update=async")
-        require(self.window == 1, "rule.window", f"the rule form {name!r} has no history window; leave rule.window=1")
-        require(self.modulation == "none", "rule.modulation", f"modulation applies to the ABCD forms; the rule form {name!r} "
-                                                              f"takes the reward as its input r")
-        for key, value, allowed in (("rule.state_reset", self.state_reset, RESET_NAMES),
-                                    ("rule.recurrent_pre", self.recurrent_pre, PRE_NAMES),
-                                    ("policy.argmax", self.argmax, ARGMAX_NAMES), ("policy.output", self.output, OUTPUT_NAMES),
-                                    ("rule.normalise", self.normalise, NORMALISE_NAMES)):
-            require(value in allowed, key, f"must be one of {list(allowed)}, got {value!r}")
-        require(self.order_major in ("output", "input"), "policy.order", f"must be 'output' or 'input', got {self.order_major!r}")
-        require(self.bias_position in ("last", "first"), "policy.bias_position", f"must be 'last' or 'first', got {self.bias_position!r}")
 
     @property
     def outside(self) -> bool:

@@ -27,12 +27,8 @@ A run's identity (its ``run_id``, its checkpoint's settings) holds the module's 
 source: edit the module and start a new run directory rather than resume one made before the edit.
 """
 
-from types import ModuleType
-
-from numba import types
-
 from plasticrl.errors import ConfigError
-from plasticrl.kernels.envs.family import FamilyHandle, _digest, _is_jitted, _module_at, outside_module, register_handle
+from plasticrl.kernels.envs.family import FamilyHandle, HandleType, _digest, _is_jitted, outside_module, register_handle
 
 KEY = "rule.form"
 
@@ -47,16 +43,10 @@ class RuleFormHandle(FamilyHandle):
         return list(self.module.WEIGHT_NAMES)
 
 
-class RuleFormType(types.Type):
+class RuleFormType(HandleType):
     """numba's type of a :class:`RuleFormHandle`: one per module and source digest (the cache's key)."""
 
-    def __init__(self, name: str, path: str, digest: str):
-        self.form_name, self.path, self.digest = name, path, digest
-        super().__init__(name=f"RuleForm({name}@{digest})")
-
-    @property
-    def module(self) -> ModuleType:
-        return _module_at(self.form_name, self.path)
+    kind = "RuleForm"
 
 
 register_handle(RuleFormHandle, RuleFormType)

@@ -84,16 +84,24 @@ class FamilyHandle:
         return _module_at(self.name, self.path)
 
 
-class FamilyType(types.Type):
-    """numba's type of a :class:`FamilyHandle`: one per module and source digest (the cache's key)."""
+class HandleType(types.Type):
+    """numba's type of a module handle: one per module and source digest (the cache's key), named ``kind(name@digest)``."""
+
+    kind = "Module"
 
     def __init__(self, name: str, path: str, digest: str):
-        self.family_name, self.path, self.digest = name, path, digest
-        super().__init__(name=f"Family({name}@{digest})")
+        self.module_name, self.path, self.digest = name, path, digest
+        super().__init__(name=f"{self.kind}({name}@{digest})")
 
     @property
     def module(self) -> ModuleType:
-        return _module_at(self.family_name, self.path)
+        return _module_at(self.module_name, self.path)
+
+
+class FamilyType(HandleType):
+    """numba's type of a :class:`FamilyHandle`."""
+
+    kind = "Family"
 
 
 def register_handle(handle_cls, type_cls) -> None:
